@@ -1,0 +1,1 @@
+"""Head tracker: turns the neck to centre the detected tool (the paper's Head Tracker)."""

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# One-command setup: creates .venv with pinned dependencies and the project's packages
+# (editable), plus .venv-colcon for building ros_ws with colcon. Idempotent: a stamp of
+# the inputs' hash lets a second run finish in well under a second.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+PYTHON="${PYTHON:-python3}"
+VENV="$ROOT/.venv"
+COLCON_VENV="$ROOT/.venv-colcon"
+
+packages=(sim ros_ws/src/icub_bridge ros_ws/src/object_detector ros_ws/src/head_tracker ros_ws/src/grounding_net)
+
+inputs_hash() {
+  # Everything that changes what gets installed: the pins and the packages' metadata.
+  cat requirements.txt scripts/setup.sh sim/pyproject.toml ros_ws/src/*/setup.py ros_ws/src/*/setup.cfg \
+    | sha256sum | cut -d' ' -f1
+}
+
+# pip warns about every index folder it skips; keep its real errors, and its exit status.
+pip_in() {
+  local venv="$1"; shift
+  "$venv/bin/python" -m pip --disable-pip-version-check "$@" 2>&1 | { grep -v "is ignored" || true; }
+  return "${PIPESTATUS[0]}"
+}
+
+want="$(inputs_hash)"
+stamp="$VENV/.setup-stamp"
+if [[ -x "$VENV/bin/python" && -f "$stamp" && "$(cat "$stamp")" == "$want" ]]; then
+  echo "setup: .venv is up to date"
+else
+  echo "setup: installing into $VENV (first run takes about a minute)"
+  [[ -x "$VENV/bin/python" ]] || "$PYTHON" -m venv "$VENV"
+  pip_in "$VENV" install --quiet -r requirements.txt
+  editable=()
+  for p in "${packages[@]}"; do editable+=(-e "$p"); done
+  pip_in "$VENV" install --quiet --no-deps --no-build-isolation "${editable[@]}"
+  # Fail loudly here rather than in the first test if anything is missing.
+  "$VENV/bin/python" - <<'PY'
+import importlib
+for mod in ["rclpy", "sensor_msgs.msg", "geometry_msgs.msg", "std_msgs.msg", "pybullet", "icub_models",
+            "numpy", "cv2", "torch", "scipy", "matplotlib", "dtaidistance", "tqdm", "pytest",
+            "icub_sim", "icub_bridge", "object_detector", "head_tracker", "grounding_net"]:
+    importlib.import_module(mod)
+PY
+  echo "$want" > "$stamp"
+fi
+
+colcon_stamp="$COLCON_VENV/.setup-stamp"
+colcon_want="colcon-common-extensions==0.3.0"
+if [[ -x "$COLCON_VENV/bin/colcon" && -f "$colcon_stamp" && "$(cat "$colcon_stamp")" == "$colcon_want" ]]; then
+  :
+else
+  echo "setup: installing colcon into $COLCON_VENV (its own venv: it pins an older setuptools)"
+  [[ -x "$COLCON_VENV/bin/python" ]] || "$PYTHON" -m venv "$COLCON_VENV"
+  pip_in "$COLCON_VENV" install --quiet "$colcon_want"
+  "$COLCON_VENV/bin/colcon" --help >/dev/null
+  echo "$colcon_want" > "$colcon_stamp"
+fi
