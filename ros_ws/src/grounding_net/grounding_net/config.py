@@ -1,0 +1,91 @@
+"""One dataclass holds every knob of a run; presets are named instances of it.
+
+A checkpoint stores `asdict(config)`, so a run can always be rebuilt from its file.
+"""
+from dataclasses import asdict, dataclass, field, fields, replace
+
+# Output groups a stage can train; the order is the output layer's order.
+OUTPUT_GROUPS = ("action", "object", "joints", "features")
+
+
+@dataclass(frozen=True)
+class Config:
+    preset: str = "default"
+    data_path: str = "data/dataset_v1.json"
+    seeds: int = 25
+    first_seed: int = 0
+    hidden: int = 13
+    init_range: float = 0.1            # weights ~ U[-init_range, init_range] (paper)
+    max_epochs: int = 10_000           # per stage (paper)
+    mse_threshold: float = 0.001       # stop when MSE over the trained outputs <= this (paper)
+    motor_mse_threshold: float | None = None  # and, if set, the motor outputs' MSE <= this
+    learning_rate: float = 0.5
+    momentum: float = 0.9
+    # Joint normalisation (Eq. 4): "urdf" = the dataset's limits; "data" = per-joint
+    # min/max over the data set widened by norm_margin of the range on each side.
+    normalisation: str = "urdf"
+    norm_margin: float = 0.1
+    norm_min_range: float = 0.05       # rad; keeps an almost still joint from blowing up
+    # Proprioception during training: teacher forcing (recorded joints) or the net's own
+    # motor output fed back (closed loop, as the robot runs), plus Gaussian input noise.
+    closed_loop_training: bool = False
+    proprio_noise: float = 0.0
+    # Which sequences each stage trains on (by sequence stage) and which outputs carry an
+    # error for a sequence of a given stage.
+    stage_sets: tuple = ((1,), (2,), (2, 3))
+    trained_outputs: tuple = (("joints", "features"),
+                              ("action", "object", "joints", "features"),
+                              ("action", "object", "joints", "features"))
+    # What the action-word output targets for "USE KNIFE": "input" (USE, the word heard,
+    # as stage II names the word heard), "basic" (CHOP) or "both" (USE and CHOP at 1).
+    abstract_word_target: str = "input"
+    num_threads: int = 1
+    dtype: str = "float64"
+
+    def __post_init__(self):
+        if self.normalisation not in ("urdf", "data"):
+            raise ValueError(f"normalisation must be 'urdf' or 'data', not {self.normalisation!r}")
+        if self.abstract_word_target not in ("input", "basic", "both"):
+            raise ValueError(f"abstract_word_target must be input/basic/both, not {self.abstract_word_target!r}")
+        if self.dtype not in ("float64", "float32"):
+            raise ValueError(f"dtype must be float64 or float32, not {self.dtype!r}")
+        for groups in self.trained_outputs:
+            bad = set(groups) - set(OUTPUT_GROUPS)
+            if bad:
+                raise ValueError(f"unknown output group(s) {sorted(bad)}; known: {OUTPUT_GROUPS}")
+        if len(self.stage_sets) != 3 or len(self.trained_outputs) != 3:
+            raise ValueError("stage_sets and trained_outputs need one entry per stage (3)")
+
+    def to_dict(self):
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d):
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown config field(s) {sorted(unknown)}")
+        d = dict(d)
+        for key in ("stage_sets", "trained_outputs"):   # JSON turns tuples into lists
+            if key in d:
+                d[key] = tuple(tuple(x) for x in d[key])
+        return cls(**d)
+
+
+# The paper as written: URDF normalisation, teacher-forced proprioception, stop on the MSE
+# over every trained output.
+PAPER = Config(preset="paper", normalisation="urdf", closed_loop_training=False,
+               proprio_noise=0.0, motor_mse_threshold=None)
+
+# Reaches the closed-loop accuracy targets; each difference from PAPER is argued in
+# docs/network.md.
+DEFAULT = Config(preset="default", normalisation="data", closed_loop_training=True,
+                 proprio_noise=0.0, motor_mse_threshold=0.0005)
+
+PRESETS = {"paper": PAPER, "default": DEFAULT}
+
+
+def get_preset(name, **overrides):
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+    return replace(PRESETS[name], **{k: v for k, v in overrides.items() if v is not None})

@@ -1,0 +1,148 @@
+"""The simulated world: one PyBullet client holding the iCub, a table and at most one tool.
+
+World.create() builds it headless (DIRECT). Physics runs at 240 Hz; the robot's joints follow
+minimum-jerk set-points. A World can also be a render-only replica (physics=False) that
+copies another world's snapshot, so a second process can draw frames while the first keeps
+the physics in real time.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet
+from pybullet_utils import bullet_client
+
+from .camera import HeadCamera
+from .lexicon import Lexicon, load_lexicon
+from .robot import DEFAULT_MODEL, HEAD_LINK, ICubRobot
+from .tools import build_tool
+
+TIME_STEP = 1.0 / 240.0
+GRAVITY = -9.81
+# The table: its top 12 cm below the waist, its near edge 14 cm in front of it.
+TABLE_TOP_Z = -0.12
+TABLE_CENTRE_XY = (-0.33, 0.05)
+TABLE_HALF_EXTENTS = (0.19, 0.35, 0.02)
+TABLE_RGBA = (0.80, 0.76, 0.68, 1.0)
+# Where tools go when no position is given, and the area the hand reaches and the eye sees.
+DEFAULT_TOOL_XY = (-0.31, 0.06)
+PLACEMENT_X = (-0.36, -0.26)
+PLACEMENT_Y = (-0.02, 0.14)
+DROP_CLEARANCE = 0.002
+BASE_POS, BASE_ORN = 0, 1
+
+
+@dataclass
+class Snapshot:
+    """What a renderer needs to draw the world as it is now."""
+    joint_positions: dict[str, float]
+    tool: str | None = None
+    tool_pose: tuple = field(default_factory=tuple)
+
+
+class World:
+    def __init__(self, client, robot: ICubRobot, table_id: int, camera: HeadCamera,
+                 lexicon: Lexicon, physics: bool):
+        self.client = client
+        self.robot = robot
+        self.table_id = table_id
+        self.camera = camera
+        self.lexicon = lexicon
+        self.physics = physics
+        self.time = 0.0
+        self.tool_name: str | None = None
+        self.tool_id: int | None = None
+
+    @classmethod
+    def create(cls, lexicon: Lexicon | None = None, model: str = DEFAULT_MODEL,
+               physics: bool = True) -> 'World':
+        client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        client.setTimeStep(TIME_STEP)
+        client.setGravity(0, 0, GRAVITY if physics else 0.0)
+        robot = ICubRobot.load(client, model)
+        table = _build_table(client)
+        _let_robot_pass_table(client, robot, table)
+        world = cls(client, robot, table, HeadCamera(), lexicon or load_lexicon(), physics)
+        robot.reset({name: 0.0 for name in robot.joint_names})
+        return world
+
+    # --- tools --------------------------------------------------------------------------
+    def place_tool(self, name: str, x: float | None = None, y: float | None = None,
+                   yaw: float = 0.0) -> int:
+        """Put the named tool on the table (replacing any other). KeyError if unknown."""
+        tool = self.lexicon.tool(name)
+        x = DEFAULT_TOOL_XY[0] if x is None else x
+        y = DEFAULT_TOOL_XY[1] if y is None else y
+        if not self.on_table(x, y):
+            raise ValueError(f'position ({x:.3f}, {y:.3f}) is off the table')
+        self.clear_tool()
+        self.tool_id = build_tool(self.client, tool, (x, y, TABLE_TOP_Z + DROP_CLEARANCE), yaw)
+        self.tool_name = tool.name
+        return self.tool_id
+
+    def clear_tool(self) -> None:
+        if self.tool_id is not None:
+            self.client.removeBody(self.tool_id)
+        self.tool_id = None
+        self.tool_name = None
+
+    @staticmethod
+    def on_table(x: float, y: float) -> bool:
+        return (abs(x - TABLE_CENTRE_XY[0]) < TABLE_HALF_EXTENTS[0]
+                and abs(y - TABLE_CENTRE_XY[1]) < TABLE_HALF_EXTENTS[1])
+
+    def tool_pose(self):
+        if self.tool_id is None:
+            return None
+        state = self.client.getBasePositionAndOrientation(self.tool_id)
+        return np.array(state[BASE_POS]), np.array(state[BASE_ORN])
+
+    # --- time ---------------------------------------------------------------------------
+    def step(self, count: int = 1) -> None:
+        for _ in range(count):
+            self.robot.apply_motors(self.time)
+            self.client.stepSimulation()
+            self.time += TIME_STEP
+
+    def run_for(self, seconds: float) -> None:
+        self.step(int(round(seconds / TIME_STEP)))
+
+    # --- seeing -------------------------------------------------------------------------
+    def render(self) -> np.ndarray:
+        return self.camera.render(self.client, *self.robot.link_pose(HEAD_LINK))
+
+    def snapshot(self) -> Snapshot:
+        positions = dict(zip(self.robot.joint_names, self.robot.positions().tolist()))
+        pose = self.tool_pose()
+        return Snapshot(positions, self.tool_name,
+                        () if pose is None else (tuple(pose[0]), tuple(pose[1])))
+
+    def apply_snapshot(self, snapshot: Snapshot) -> None:
+        """Make this (render-only) world look like the snapshot's."""
+        for name, value in snapshot.joint_positions.items():
+            self.client.resetJointState(self.robot.body_id, self.robot.joints[name].index, value)
+        if snapshot.tool != self.tool_name:
+            self.clear_tool()
+            if snapshot.tool is not None:
+                self.place_tool(snapshot.tool)
+        if self.tool_id is not None and snapshot.tool_pose:
+            self.client.resetBasePositionAndOrientation(self.tool_id, *snapshot.tool_pose)
+
+    def close(self) -> None:
+        self.client.disconnect()
+
+
+def _let_robot_pass_table(client, robot: ICubRobot, table: int) -> None:
+    # The arm's recorded paths stay above the table, but swinging up from the zero pose
+    # would sweep the forearm through its edge; the table is a prop, not an obstacle.
+    for link in [-1, *robot.links.values()]:
+        client.setCollisionFilterPair(robot.body_id, table, link, -1, enableCollision=0)
+
+
+def _build_table(client) -> int:
+    centre = (*TABLE_CENTRE_XY, TABLE_TOP_Z - TABLE_HALF_EXTENTS[2])
+    collision = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=TABLE_HALF_EXTENTS)
+    visual = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=TABLE_HALF_EXTENTS,
+                                      rgbaColor=TABLE_RGBA)
+    return client.createMultiBody(0.0, collision, visual, basePosition=centre)
