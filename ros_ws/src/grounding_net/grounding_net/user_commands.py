@@ -1,0 +1,128 @@
+"""The user's side of the graph: `say` a verbal command and follow its status; `place` a tool.
+
+What `ros2 topic pub --once /grounding/command std_msgs/msg/String "{data: 'USE KNIFE'}"`
+does, plus waiting until a subscriber is there (so the command is not published into the
+void) and printing /grounding/status until the command is done or rejected.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+FINAL_STATES = ('done', 'rejected')
+
+
+def wait_for_subscriber(node: Node, publisher, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while publisher.get_subscription_count() == 0:
+        if time.monotonic() > deadline:
+            return False
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return True
+
+
+def publish_string(node: Node, topic: str, text: str, timeout: float) -> None:
+    publisher = node.create_publisher(String, topic, RELIABLE)
+    if not wait_for_subscriber(node, publisher, timeout):
+        raise TimeoutError(f'nobody subscribes to {topic} after {timeout:.0f} s: is the graph running '
+                           f'(scripts/run_graph.sh) on this ROS_DOMAIN_ID?')
+    publisher.publish(String(data=text))
+
+
+def follow_status(node: Node, topic: str, command: str, since: float, timeout: float) -> dict | None:
+    """Print each status of `command` issued after `since`; return the final one."""
+    final: list[dict] = []
+
+    def on_status(msg: String):
+        try:
+            status = json.loads(msg.data)
+        except json.JSONDecodeError:
+            return
+        if status.get('command') != command or status.get('stamp', 0.0) < since or final:
+            return
+        print(json.dumps(status), flush=True)
+        if status.get('state') in FINAL_STATES:
+            final.append(status)
+
+    node.create_subscription(String, topic, on_status, STATUS_QOS)
+    deadline = time.monotonic() + timeout
+    while not final and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return final[0] if final else None
+
+
+def say(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='say', description='Send a verbal command to grounding_net.')
+    parser.add_argument('command', help='e.g. "USE KNIFE"')
+    parser.add_argument('--topic', default='/grounding/command')
+    parser.add_argument('--status-topic', default='/grounding/status')
+    parser.add_argument('--timeout', type=float, default=60.0, help='seconds to wait for done')
+    parser.add_argument('--no-wait', action='store_true', help='publish and return')
+    args = parser.parse_args(argv)
+    rclpy.init()
+    node = Node('say')
+    try:
+        since = time.time()
+        if not args.no_wait:
+            # Subscribe before publishing so the "accepted" status cannot be missed.
+            node.create_subscription(String, args.status_topic, lambda _: None, STATUS_QOS)
+        publish_string(node, args.topic, args.command, timeout=15.0)
+        if args.no_wait:
+            time.sleep(0.2)  # let the reliable writer deliver before the process exits
+            return 0
+        final = follow_status(node, args.status_topic, args.command, since, args.timeout)
+        if final is None:
+            print(f'no final status for {args.command!r} within {args.timeout:.0f} s', file=sys.stderr)
+            return 2
+        return 0 if final['state'] == 'done' else 1
+    except TimeoutError as err:
+        print(err, file=sys.stderr)
+        return 2
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def place(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='place', description='Place a tool on the simulated table.')
+    parser.add_argument('tool', help='a tool name (KNIFE ...) or NONE to clear the table')
+    parser.add_argument('pose', nargs='*', type=float, help='optional x y [yaw] in metres / radians')
+    parser.add_argument('--topic', default='/sim/object')
+    args = parser.parse_args(argv)
+    if len(args.pose) not in (0, 2, 3):
+        parser.error('give no pose, "x y" or "x y yaw"')
+    rclpy.init()
+    node = Node('place')
+    try:
+        publish_string(node, args.topic, ' '.join([args.tool] + [repr(v) for v in args.pose]), 15.0)
+        time.sleep(0.2)
+        return 0
+    except TimeoutError as err:
+        print(err, file=sys.stderr)
+        return 2
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    commands = {'say': say, 'place': place}
+    if not argv or argv[0] not in commands:
+        print('usage: python -m grounding_net.user_commands {say,place} ...', file=sys.stderr)
+        return 2
+    return commands[argv[0]](argv[1:])
+
+
+if __name__ == '__main__':
+    sys.exit(main())
