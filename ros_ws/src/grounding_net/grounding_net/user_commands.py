@@ -115,11 +115,34 @@ def place(argv=None) -> int:
         rclpy.try_shutdown()
 
 
+def wait_graph(argv=None) -> int:
+    """Wait until the named nodes are on the graph (what run_graph.sh waits for)."""
+    parser = argparse.ArgumentParser(prog='wait-graph', description='Wait until nodes are up.')
+    parser.add_argument('nodes', nargs='+')
+    parser.add_argument('--timeout', type=float, default=60.0)
+    args = parser.parse_args(argv)
+    rclpy.init()
+    node = Node('wait_graph')
+    try:
+        deadline = time.monotonic() + args.timeout
+        missing = set(args.nodes)
+        while missing and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.2)
+            missing = set(args.nodes) - set(node.get_node_names())
+        if missing:
+            print(f'not up after {args.timeout:.0f} s: {", ".join(sorted(missing))}', file=sys.stderr)
+            return 1
+        return 0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    commands = {'say': say, 'place': place}
+    commands = {'say': say, 'place': place, 'wait-graph': wait_graph}
     if not argv or argv[0] not in commands:
-        print('usage: python -m grounding_net.user_commands {say,place} ...', file=sys.stderr)
+        print('usage: python -m grounding_net.user_commands {say,place,wait-graph} ...', file=sys.stderr)
         return 2
     return commands[argv[0]](argv[1:])
 
