@@ -1,0 +1,154 @@
+"""The bridge's core: the world in real time, commands applied to it, frames from the renderer.
+
+No rclpy here: the node calls these methods from its timers and subscriptions and turns what
+they return into messages and log lines, so all of this runs (and is tested) without a graph.
+Time is passed in (seconds of a monotonic clock), never read here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from icub_sim.render_process import RenderProcess, RenderSettings
+from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
+from icub_sim.world import TIME_STEP, World
+from icub_sim.lexicon import load_lexicon
+
+from .commands import JointCommand, ObjectCommand, parse_object_command, validate_joint_command
+
+# The right hand at the lexicon's home (-0.29, 0.16, 0.0) with the Table 1 orientation,
+# from damped least-squares IK on the 7 arm joints (torso at zero), started mid-range;
+# position error < 1e-7 m. Until the project's kinematics module provides it, a default.
+HOME_ARM_POSITIONS = (-0.4414, 0.7528, 0.7621, 1.0091, -0.7870, -0.2753, 0.0139)
+NECK_ZERO = (0.0, 0.0, 0.0)
+PUBLISHED_JOINTS = ARM_JOINTS + NECK_JOINTS + TORSO_JOINTS
+# More lag than this (a stalled process, a suspended laptop) is dropped, not caught up:
+# replaying seconds of physics at once would freeze the joint stream while it runs.
+MAX_LAG_S = 0.25
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    model: str = DEFAULT_MODEL
+    lexicon_path: str | None = None
+    start_arm: tuple[float, ...] = HOME_ARM_POSITIONS
+    start_neck: tuple[float, ...] = NECK_ZERO
+    arm_duration: float = 1.0
+    neck_duration: float = 0.75
+    camera_period: float = 1.0 / 15.0
+    cull_legs: bool = True
+
+    def check(self) -> None:
+        if len(self.start_arm) != len(ARM_JOINTS):
+            raise ValueError(f'start_arm needs {len(ARM_JOINTS)} values ({", ".join(ARM_JOINTS)}), '
+                             f'got {len(self.start_arm)}')
+        if len(self.start_neck) != len(NECK_JOINTS):
+            raise ValueError(f'start_neck needs {len(NECK_JOINTS)} values ({", ".join(NECK_JOINTS)}), '
+                             f'got {len(self.start_neck)}')
+        if not all(math.isfinite(v) for v in (*self.start_arm, *self.start_neck)):
+            raise ValueError('start_arm and start_neck must be finite')
+        for name, value in (('arm_duration', self.arm_duration), ('neck_duration', self.neck_duration),
+                            ('camera_period', self.camera_period)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a positive number of seconds, got {value}')
+
+
+@dataclass(frozen=True)
+class Frame:
+    rgb: object          # HxWx3 uint8 numpy array
+    tag: object          # whatever the caller gave when the frame was asked for (its stamp)
+
+
+class BridgeCore:
+    """One World stepped in real time, and one render worker drawing its snapshots."""
+
+    def __init__(self, world: World, renderer: RenderProcess, config: BridgeConfig):
+        self.world = world
+        self.renderer = renderer
+        self.config = config
+        self.arm_limits = {n: world.robot.limits(n) for n in ARM_JOINTS}
+        self.neck_limits = {n: world.robot.limits(n) for n in NECK_JOINTS}
+        self._wall_origin: float | None = None
+        self._next_frame_at = 0.0
+        self._pending_tag = None
+        self.dropped_lag_s = 0.0
+
+    @classmethod
+    def create(cls, config: BridgeConfig) -> 'BridgeCore':
+        config.check()
+        # The worker loads its replica while this process loads the physics world.
+        renderer = RenderProcess(RenderSettings(config.model, config.lexicon_path, config.cull_legs))
+        renderer.start()
+        try:
+            world = World.create(load_lexicon(config.lexicon_path), config.model)
+        except Exception:
+            renderer.close()
+            raise
+        start = dict(zip(ARM_JOINTS, config.start_arm)) | dict(zip(NECK_JOINTS, config.start_neck))
+        world.robot.reset(start)
+        return cls(world, renderer, config)
+
+    # --- time ---------------------------------------------------------------------------
+    def advance(self, wall_now: float) -> int:
+        """Step physics until simulated time catches up with the wall clock; returns the steps."""
+        if self._wall_origin is None:
+            self._wall_origin = wall_now - self.world.time
+        behind = (wall_now - self._wall_origin) - self.world.time
+        if behind > MAX_LAG_S:
+            self._wall_origin += behind - MAX_LAG_S
+            self.dropped_lag_s += behind - MAX_LAG_S
+            behind = MAX_LAG_S
+        steps = int(behind / TIME_STEP)
+        self.world.step(steps)
+        return steps
+
+    # --- commands -----------------------------------------------------------------------
+    def command_arm(self, names, positions) -> JointCommand:
+        command = validate_joint_command(names, positions, self.arm_limits, 'right arm')
+        self.world.robot.command(command.targets, self.config.arm_duration, self.world.time)
+        return command
+
+    def command_neck(self, names, positions) -> JointCommand:
+        command = validate_joint_command(names, positions, self.neck_limits, 'head')
+        self.world.robot.command(command.targets, self.config.neck_duration, self.world.time)
+        return command
+
+    def place_object(self, text: str) -> ObjectCommand:
+        """Apply a /sim/object string; CommandError (a ValueError) if malformed or off the table."""
+        command = parse_object_command(text, self.world.lexicon.object_words)
+        if command.tool is None:
+            self.world.clear_tool()
+        else:
+            self.world.place_tool(command.tool, command.x, command.y, command.yaw)
+        return command
+
+    # --- state --------------------------------------------------------------------------
+    def joint_state(self):
+        robot = self.world.robot
+        return PUBLISHED_JOINTS, robot.positions(PUBLISHED_JOINTS), robot.velocities(PUBLISHED_JOINTS)
+
+    def service_camera(self, wall_now: float, tag) -> Frame | None:
+        """Collect a finished frame (returned) and ask for the next one when it is due.
+
+        The frame carries the tag given when it was asked for: the moment it shows. Raises
+        RenderError when the worker is gone (restart_renderer() brings a new one).
+        """
+        frame = None
+        if self.renderer.poll():
+            frame = Frame(self.renderer.receive(), self._pending_tag)
+        if not self.renderer.in_flight and wall_now >= self._next_frame_at and self.renderer.ready():
+            self.renderer.request(self.world.snapshot())
+            self._pending_tag = tag
+            # Paced from the request, not from now, so the rate is the parameter's as long as
+            # a frame takes less than a period; slower frames simply go out back to back.
+            self._next_frame_at = max(self._next_frame_at + self.config.camera_period,
+                                      wall_now - self.config.camera_period)
+        return frame
+
+    def restart_renderer(self) -> None:
+        self.renderer.close(timeout=1.0)
+        self.renderer = RenderProcess(self.renderer.settings, self.renderer.intrinsics).start()
+
+    def close(self) -> None:
+        self.renderer.close()
+        self.world.close()

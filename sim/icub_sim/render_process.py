@@ -1,0 +1,204 @@
+"""Camera frames drawn in a process of their own, so physics keeps real time while one renders.
+
+A TinyRenderer frame takes 35-110 ms here and physics needs about 0.12 s of CPU per simulated
+second: one thread cannot keep both plus a 50 Hz joint stream. The physics process sends a
+World.snapshot() down a pipe; the worker (started with the 'spawn' context, so it shares no
+PyBullet state with its parent) applies it to a render-only replica of the world and sends
+the RGB bytes back. One request is in flight at a time; the caller polls for the answer.
+
+The worker ends when the pipe closes (its parent exited or died) or on an explicit stop, and
+ignores SIGINT: a Ctrl-C in a terminal reaches the whole process group, and the parent, not
+the worker, decides when rendering stops.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import signal
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import CameraIntrinsics
+from .robot import DEFAULT_MODEL
+
+STOP = 'stop'
+READY = 'ready'
+# Below the waist the legs are hidden by the table and the robot's own body from every
+# neck pose with neck_pitch >= 0 (checked pixel by pixel over the neck's range); skipping
+# their meshes there cuts a frame from ~57 ms to ~35 ms. Looking further down, they are drawn.
+LEG_LINK_MARKERS = ('hip', 'leg', 'ankle')
+LEGS_CULLED_FROM_NECK_PITCH = 0.0
+INVISIBLE = (1.0, 1.0, 1.0, 0.0)
+VISUAL_LINK, VISUAL_RGBA = 1, 7  # getVisualShapeData tuple indices
+
+
+class RenderError(RuntimeError):
+    """The render worker died, did not start, or answered with something other than a frame."""
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    model: str = DEFAULT_MODEL
+    lexicon_path: str | None = None
+    cull_legs: bool = True
+
+
+class LegCulling:
+    """Hides the leg meshes of a render replica while the neck pose cannot see them."""
+
+    def __init__(self, world):
+        self.client = world.client
+        self.body = world.robot.body_id
+        legs = {index for name, index in world.robot.links.items()
+                if any(marker in name for marker in LEG_LINK_MARKERS)}
+        self.colours = {shape[VISUAL_LINK]: shape[VISUAL_RGBA]
+                        for shape in self.client.getVisualShapeData(self.body)
+                        if shape[VISUAL_LINK] in legs}
+        self.hidden = False
+
+    def update(self, neck_pitch: float) -> None:
+        hide = neck_pitch >= LEGS_CULLED_FROM_NECK_PITCH
+        if hide == self.hidden:
+            return
+        for link, rgba in self.colours.items():
+            self.client.changeVisualShape(self.body, link, rgbaColor=INVISIBLE if hide else rgba)
+        self.hidden = hide
+
+
+def serve(connection, settings: RenderSettings) -> None:
+    """The worker's main loop: snapshot in, frame bytes out, until STOP or the pipe closes."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .lexicon import load_lexicon
+    from .world import World
+    world = World.create(load_lexicon(settings.lexicon_path), settings.model, physics=False)
+    culling = LegCulling(world) if settings.cull_legs else None
+    connection.send(READY)
+    try:
+        while True:
+            try:
+                snapshot = connection.recv()
+            except EOFError:
+                return
+            if snapshot == STOP:
+                return
+            world.apply_snapshot(snapshot)
+            if culling is not None:
+                culling.update(snapshot.joint_positions.get('neck_pitch', 0.0))
+            connection.send_bytes(world.render().tobytes())
+    except (BrokenPipeError, ConnectionResetError):
+        return
+    finally:
+        world.close()
+
+
+class RenderProcess:
+    """The parent's handle on a render worker: request(snapshot), then poll() and receive()."""
+
+    def __init__(self, settings: RenderSettings | None = None,
+                 intrinsics: CameraIntrinsics | None = None):
+        self.settings = settings or RenderSettings()
+        self.intrinsics = intrinsics or CameraIntrinsics()
+        self._connection = None
+        self._process = None
+        self._ready = False
+        self.in_flight = False
+
+    def start(self) -> 'RenderProcess':
+        """Spawn the worker; returns at once (wait_ready() blocks until it can draw)."""
+        context = multiprocessing.get_context('spawn')
+        parent_end, child_end = context.Pipe(duplex=True)
+        self._process = context.Process(target=serve, args=(child_end, self.settings),
+                                        name='icub_render', daemon=True)
+        self._process.start()
+        child_end.close()
+        self._connection = parent_end
+        self.in_flight = False
+        self._ready = False
+        return self
+
+    def ready(self) -> bool:
+        """True once the worker can draw (never blocks; raises RenderError if it failed)."""
+        if not self._ready and self._connection.poll():
+            self.wait_ready(0.0)
+        return self._ready
+
+    def wait_ready(self, timeout: float = 60.0) -> None:
+        if self._ready:
+            return
+        if not self._connection.poll(timeout):
+            if not self.alive():
+                raise RenderError('render worker exited while starting')
+            raise RenderError(f'render worker not ready after {timeout:.0f} s')
+        try:
+            message = self._connection.recv()
+        except EOFError:
+            raise RenderError('render worker exited while starting') from None
+        if message != READY:
+            raise RenderError(f'render worker sent {message!r} instead of {READY!r}')
+        self._ready = True
+
+    def alive(self) -> bool:
+        return self._process is not None and self._process.is_alive()
+
+    def request(self, snapshot) -> None:
+        """Ask for a frame of `snapshot`; at most one request is in flight."""
+        if self.in_flight:
+            raise RenderError('a frame is already being rendered')
+        self.wait_ready()
+        try:
+            self._connection.send(snapshot)
+        except (BrokenPipeError, ConnectionResetError, OSError) as err:
+            raise RenderError(f'render worker is gone: {err}') from None
+        self.in_flight = True
+
+    def poll(self) -> bool:
+        """True when the frame asked for is ready to receive (never blocks)."""
+        if not self.in_flight:
+            return False
+        try:
+            return self._connection.poll()
+        except (OSError, EOFError) as err:
+            raise RenderError(f'render worker is gone: {err}') from None
+
+    def receive(self) -> np.ndarray:
+        """The requested frame, HxWx3 uint8 RGB (blocks until it is there)."""
+        if not self.in_flight:
+            raise RenderError('no frame was requested')
+        try:
+            data = self._connection.recv_bytes()
+        except (EOFError, OSError) as err:
+            self.in_flight = False
+            raise RenderError(f'render worker died while rendering: {err or "pipe closed"}') from None
+        self.in_flight = False
+        k = self.intrinsics
+        if len(data) != k.width * k.height * 3:
+            raise RenderError(f'render worker sent {len(data)} bytes, expected {k.width}x{k.height}x3')
+        return np.frombuffer(data, dtype=np.uint8).reshape(k.height, k.width, 3)
+
+    def render(self, snapshot, timeout: float = 10.0) -> np.ndarray:
+        """Blocking convenience: request, wait, receive."""
+        self.request(snapshot)
+        if not self._connection.poll(timeout):
+            raise RenderError(f'no frame after {timeout:.0f} s')
+        return self.receive()
+
+    def close(self, timeout: float = 5.0) -> None:
+        if self._connection is not None:
+            try:
+                self._connection.send(STOP)
+            except (BrokenPipeError, ConnectionResetError, OSError):
+                pass
+            self._connection.close()
+            self._connection = None
+        if self._process is not None:
+            self._process.join(timeout)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join(timeout)
+            self._process = None
+
+    def __enter__(self) -> 'RenderProcess':
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
