@@ -51,17 +51,28 @@ class LegCulling:
         self.body = world.robot.body_id
         legs = {index for name, index in world.robot.links.items()
                 if any(marker in name for marker in LEG_LINK_MARKERS)}
-        self.colours = {shape[VISUAL_LINK]: shape[VISUAL_RGBA]
-                        for shape in self.client.getVisualShapeData(self.body)
-                        if shape[VISUAL_LINK] in legs}
+        # A link may have several meshes, each with its own colour: (link, shape, rgba).
+        self.colours = []
+        shapes_seen: dict[int, int] = {}
+        for shape in self.client.getVisualShapeData(self.body):
+            link = shape[VISUAL_LINK]
+            index = shapes_seen.get(link, 0)
+            shapes_seen[link] = index + 1
+            if link in legs:
+                self.colours.append((link, index, shape[VISUAL_RGBA]))
         self.hidden = False
 
     def update(self, neck_pitch: float) -> None:
         hide = neck_pitch >= LEGS_CULLED_FROM_NECK_PITCH
         if hide == self.hidden:
             return
-        for link, rgba in self.colours.items():
-            self.client.changeVisualShape(self.body, link, rgbaColor=INVISIBLE if hide else rgba)
+        if hide:
+            # Link-wide: the TinyRenderer skips a transparent link's meshes only this way.
+            for link in {link for link, _, _ in self.colours}:
+                self.client.changeVisualShape(self.body, link, rgbaColor=INVISIBLE)
+        else:
+            for link, shape, rgba in self.colours:
+                self.client.changeVisualShape(self.body, link, shapeIndex=shape, rgbaColor=rgba)
         self.hidden = hide
 
 
