@@ -1,0 +1,96 @@
+"""BridgeCore, the bridge without its node: real-time stepping, commands, camera service."""
+import math
+
+import numpy as np
+import pytest
+
+from icub_bridge.commands import CommandError
+from icub_bridge.simulation import (HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore)
+from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
+from icub_sim.world import TIME_STEP
+
+
+@pytest.fixture(scope='module')
+def core():
+    bridge = BridgeCore.create(BridgeConfig())
+    yield bridge
+    bridge.close()
+
+
+def test_default_start_pose_puts_the_hand_at_the_lexicon_home(core):
+    np.testing.assert_allclose(core.world.robot.positions(ARM_JOINTS), HOME_ARM_POSITIONS, atol=1e-9)
+    position, _ = core.world.robot.hand_pose()
+    np.testing.assert_allclose(position, core.world.lexicon.home, atol=1e-3)
+
+
+def test_advance_keeps_simulated_time_with_the_wall_clock(core):
+    start = 1000.0
+    core.advance(start)
+    t0 = core.world.time
+    for k in range(1, 51):
+        core.advance(start + 0.01 * k)
+    assert core.world.time - t0 == pytest.approx(0.5, abs=TIME_STEP)
+
+
+def test_a_long_stall_is_dropped_not_replayed(core):
+    core.advance(2000.0)
+    t0, dropped = core.world.time, core.dropped_lag_s
+    steps = core.advance(2010.0)
+    assert steps == int(MAX_LAG_S / TIME_STEP)
+    assert core.dropped_lag_s - dropped == pytest.approx(10.0 - MAX_LAG_S, abs=0.1)
+    assert core.world.time - t0 == pytest.approx(MAX_LAG_S, abs=TIME_STEP)
+
+
+def test_bad_commands_leave_the_set_points_alone(core):
+    robot = core.world.robot
+    goals = robot.goals(ARM_JOINTS + NECK_JOINTS).copy()
+    for names, positions in ((['r_elbow', 'neck_yaw'], [1.0, 0.1]), (['r_elbow'], [math.nan]),
+                             (['r_elbow'], [1.0, 2.0]), ([], [])):
+        with pytest.raises(CommandError):
+            core.command_arm(names, positions)
+    with pytest.raises(CommandError):
+        core.command_neck(['r_elbow'], [1.0])
+    np.testing.assert_array_equal(robot.goals(ARM_JOINTS + NECK_JOINTS), goals)
+
+
+def test_arm_commands_use_the_arm_duration(core):
+    robot = core.world.robot
+    core.command_arm(['r_elbow'], [1.3])
+    k = robot.joint_names.index('r_elbow')
+    assert robot._duration[k] == core.config.arm_duration
+    core.command_neck(['neck_yaw'], [0.2])
+    assert robot._duration[robot.joint_names.index('neck_yaw')] == core.config.neck_duration
+
+
+def test_place_object_and_its_errors(core):
+    core.place_object('KNIFE -0.3 0.05 0.2')
+    assert core.world.tool_name == 'KNIFE'
+    with pytest.raises(CommandError, match='SPOON'):
+        core.place_object('SPOON')
+    with pytest.raises(ValueError, match='off the table'):
+        core.place_object('SAW 3 3')
+    assert core.world.tool_name == 'KNIFE'
+    core.place_object('NONE')
+    assert core.world.tool_name is None
+
+
+def test_camera_service_returns_tagged_frames_at_its_pace(core):
+    import time
+    frames, start = [], time.monotonic()
+    while time.monotonic() - start < 2.0:
+        now = time.monotonic()
+        frame = core.service_camera(now, tag=now)
+        if frame is not None:
+            frames.append((now, frame))
+        time.sleep(0.005)
+    assert len(frames) >= 10
+    received, frame = frames[-1]
+    assert frame.rgb.shape == (240, 320, 3)
+    assert frame.tag < received  # the tag is the moment the frame was asked for
+
+
+def test_bad_config_is_refused_before_anything_starts():
+    with pytest.raises(ValueError, match='start_arm needs 7'):
+        BridgeCore.create(BridgeConfig(start_arm=(0.0, 1.0)))
+    with pytest.raises(ValueError, match='camera_period'):
+        BridgeConfig(camera_period=-1.0).check()
