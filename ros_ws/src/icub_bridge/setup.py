@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'icub_bridge = icub_bridge.node:main',
+            'icub_snapshot = icub_bridge.snapshot:main',
         ],
     },
 )

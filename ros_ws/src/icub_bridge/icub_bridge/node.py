@@ -33,8 +33,8 @@ class ICubBridge(Node):
             lexicon_path=self.declare_parameter('lexicon_path', '').value or None,
             start_arm=tuple(self.declare_parameter('start_arm', list(HOME_ARM_POSITIONS)).value),
             start_neck=tuple(self.declare_parameter('start_neck', list(NECK_ZERO)).value),
-            arm_duration=self.declare_parameter('arm_duration', 1.0).value,
-            neck_duration=self.declare_parameter('neck_duration', 0.75).value,
+            arm_duration=self.declare_parameter('arm_move_time', 1.0).value,
+            neck_duration=self.declare_parameter('neck_move_time', 0.75).value,
             camera_period=1.0 / self.declare_parameter('camera_rate', 15.0).value,
             cull_legs=self.declare_parameter('cull_hidden_legs', True).value)
         control_rate = self.declare_parameter('control_rate', 100.0).value
