@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'object_detector = object_detector.node:main',
+            'object_detector_calibrate = object_detector.calibrate:main',
         ],
     },
 )
