@@ -15,7 +15,7 @@ from pybullet_utils import bullet_client
 
 from .camera import HeadCamera
 from .lexicon import Lexicon, load_lexicon
-from .robot import DEFAULT_MODEL, HEAD_LINK, ICubRobot
+from .robot import DEFAULT_MODEL, HAND_DH_XYZ, HAND_LINK, HEAD_LINK, ICubRobot
 from .tools import build_tool
 
 TIME_STEP = 1.0 / 240.0
@@ -31,6 +31,13 @@ PLACEMENT_X = (-0.36, -0.26)
 PLACEMENT_Y = (-0.02, 0.14)
 DROP_CLEARANCE = 0.002
 BASE_POS, BASE_ORN = 0, 1
+# The merged model has no finger joints, so a fixed constraint stands in for the
+# preprogrammed grasps (paper Sect. 4.2.2): the power grasp holds a big tool's centre in the
+# palm (the hand's DH frame), the precision grasp a small tool at the fingertips, a few
+# centimetres further out along the wrist-to-palm direction.
+PRECISION_REACH = 0.035
+GRIPS = ('power', 'precision')
+CONSTRAINT_FORCE = 200.0
 
 
 @dataclass
@@ -53,6 +60,7 @@ class World:
         self.time = 0.0
         self.tool_name: str | None = None
         self.tool_id: int | None = None
+        self.grasp: tuple[str, int, tuple] | None = None  # (grip, constraint id, table pose)
 
     @classmethod
     def create(cls, lexicon: Lexicon | None = None, model: str = DEFAULT_MODEL,
@@ -82,10 +90,48 @@ class World:
         return self.tool_id
 
     def clear_tool(self) -> None:
+        self.release_tool(put_back=False)
         if self.tool_id is not None:
             self.client.removeBody(self.tool_id)
         self.tool_id = None
         self.tool_name = None
+
+    def grasp_tool(self, grip: str) -> None:
+        """Take the tool on the table into the right hand with a power or precision grip."""
+        if grip not in GRIPS:
+            raise ValueError(f'unknown grip {grip!r}; grips are {", ".join(GRIPS)}')
+        if self.tool_id is None:
+            raise ValueError('no tool on the table to grasp')
+        if self.grasp is not None:
+            raise ValueError(f'already holding {self.tool_name} ({self.grasp[0]} grip)')
+        table_pose = self.client.getBasePositionAndOrientation(self.tool_id)
+        tool = self.lexicon.tool(self.tool_name)
+        centre = (0.0, 0.0, max(part.height for part in tool.parts) / 2)
+        hold = _grip_point(grip)
+        hand_pos, hand_orn = self.robot.link_pose(HAND_LINK)
+        # Teleport first so the constraint starts satisfied instead of yanking the tool.
+        pos, orn = self.client.multiplyTransforms(hand_pos, hand_orn, hold, (0, 0, 0, 1))
+        pos, _ = self.client.multiplyTransforms(pos, orn, [-c for c in centre], (0, 0, 0, 1))
+        self.client.resetBasePositionAndOrientation(self.tool_id, pos, orn)
+        for link in [-1, *self.robot.links.values()]:
+            self.client.setCollisionFilterPair(self.robot.body_id, self.tool_id, link, -1, enableCollision=0)
+        constraint = self.client.createConstraint(
+            self.robot.body_id, self.robot.links[HAND_LINK], self.tool_id, -1, pybullet.JOINT_FIXED,
+            (0, 0, 0), hold, centre)
+        self.client.changeConstraint(constraint, maxForce=CONSTRAINT_FORCE)
+        self.grasp = (grip, constraint, table_pose)
+
+    def release_tool(self, put_back: bool = True) -> bool:
+        """Let go of a held tool and put it back where it lay; False if nothing was held."""
+        if self.grasp is None:
+            return False
+        _grip, constraint, table_pose = self.grasp
+        self.client.removeConstraint(constraint)
+        self.grasp = None
+        if put_back and self.tool_id is not None:
+            self.client.resetBasePositionAndOrientation(self.tool_id, *table_pose)
+            self.client.resetBaseVelocity(self.tool_id, (0, 0, 0), (0, 0, 0))
+        return True
 
     @staticmethod
     def on_table(x: float, y: float) -> bool:
@@ -131,6 +177,14 @@ class World:
 
     def close(self) -> None:
         self.client.disconnect()
+
+
+def _grip_point(grip: str) -> tuple[float, float, float]:
+    """Where the grip holds the tool's centre, in the r_hand link frame."""
+    palm = np.array(HAND_DH_XYZ)
+    if grip == 'power':
+        return tuple(palm)
+    return tuple(palm + PRECISION_REACH * palm / np.linalg.norm(palm))
 
 
 def _let_robot_pass_table(client, robot: ICubRobot, table: int) -> None:
