@@ -77,7 +77,10 @@ class RecordedLexicon:
 
 
 def record_lexicon(lexicon: Lexicon, settings: DatasetSettings = DatasetSettings()) -> RecordedLexicon:
-    """Solve home, then plan and record every action. UnreachableError names the action."""
+    """Solve home, plan every action, then record them. UnreachableError names the action.
+
+    All paths are planned before anything is recorded, so a bad entry fails in seconds.
+    """
     kinematics_world = World.create(lexicon, settings.model, physics=False)
     physics_world = World.create(lexicon, settings.model, physics=True)
     try:
@@ -85,20 +88,20 @@ def record_lexicon(lexicon: Lexicon, settings: DatasetSettings = DatasetSettings
         home = solve_home(ArmKinematics(robot, settings.ik), lexicon)
         # Along paths the redundancy resolves towards the home posture.
         kinematics = ArmKinematics(robot, settings.ik, rest=home.joints)
+        paths = [plan_joint_path(kinematics, primitive_for(action, lexicon, settings.timing), home)
+                 for action in lexicon.actions]
         recorder = ArmRecorder(physics_world, home.joints, settings.steps)
-        actions = []
-        for action in lexicon.actions:
-            path = plan_joint_path(kinematics, primitive_for(action, lexicon, settings.timing), home)
-            actions.append(ActionData(
-                action.name, action.target, path.target_solution.position_error_m,
-                path.target_solution.orientation_error_rad, path.worst_position_error_m,
-                path.target_solution.joints, recorder.record(path)))
+        actions = tuple(ActionData(
+            path.primitive.action, tuple(path.primitive.target.tolist()),
+            path.target_solution.position_error_m, path.target_solution.orientation_error_rad,
+            path.worst_position_error_m, path.target_solution.joints, recorder.record(path))
+            for path in paths)
         normalisation = NormalisationRange.from_robot(physics_world.robot, ARM_JOINTS)
     finally:
         kinematics_world.close()
         physics_world.close()
     return RecordedLexicon(lexicon, settings, normalisation, home.joints, home.position_error_m,
-                           home.orientation_error_rad, tuple(actions))
+                           home.orientation_error_rad, actions)
 
 
 # --- the file ------------------------------------------------------------------------------
@@ -239,6 +242,7 @@ def write_atomic(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, 'wb') as handle:
             handle.write(data)
+        os.chmod(partial, 0o644)  # mkstemp makes it private; the data is for everyone
         os.replace(partial, path)
     except BaseException:
         Path(partial).unlink(missing_ok=True)

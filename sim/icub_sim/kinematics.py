@@ -110,8 +110,8 @@ class ArmKinematics:
 
     # --- forward ------------------------------------------------------------------------
     def set_joints(self, q) -> None:
-        for name, value in zip(self.joints, q):
-            self.client.resetJointState(self.robot.body_id, self.robot.joints[name].index, float(value))
+        self.client.resetJointStatesMultiDof(self.robot.body_id, self._link_indices,
+                                             [[float(v)] for v in q])
 
     def forward(self, q):
         """Hand DH frame position and quaternion for arm joints q (other joints as they are)."""
@@ -124,13 +124,12 @@ class ArmKinematics:
         A revolute joint's frame is its child link's URDF frame, where its axis is given.
         """
         hand_pos, _ = self.forward(q)
-        columns = []
-        for index, axis in zip(self._link_indices, self._axes):
-            state = self.client.getLinkState(self.robot.body_id, index, computeForwardKinematics=True)
-            world_axis = quaternion_matrix(state[LINK_FRAME_ORN]) @ axis
-            columns.append(np.concatenate([np.cross(world_axis, hand_pos - np.asarray(state[LINK_FRAME_POS])),
-                                           world_axis]))
-        return np.stack(columns, axis=1)
+        states = self.client.getLinkStates(self.robot.body_id, self._link_indices,
+                                           computeForwardKinematics=True)
+        axes = np.array([quaternion_matrix(state[LINK_FRAME_ORN]) @ axis
+                         for state, axis in zip(states, self._axes)])
+        origins = np.array([state[LINK_FRAME_POS] for state in states])
+        return np.vstack([np.cross(axes, hand_pos - origins).T, axes.T])
 
     # --- inverse ------------------------------------------------------------------------
     def solve(self, position, orientation_q, initial) -> IKSolution:
