@@ -1,11 +1,13 @@
 """BridgeCore, the bridge without its node: real-time stepping, commands, camera service."""
+import json
 import math
 
 import numpy as np
 import pytest
 
 from icub_bridge.commands import CommandError
-from icub_bridge.simulation import (HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore)
+from icub_bridge.simulation import (HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore,
+                                    home_arm_positions)
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
 from icub_sim.world import TIME_STEP
 
@@ -17,10 +19,39 @@ def core():
     bridge.close()
 
 
-def test_default_start_pose_puts_the_hand_at_the_lexicon_home(core):
-    np.testing.assert_allclose(core.world.robot.positions(ARM_JOINTS), HOME_ARM_POSITIONS, atol=1e-9)
-    position, _ = core.world.robot.hand_pose()
-    np.testing.assert_allclose(position, core.world.lexicon.home, atol=1e-3)
+@pytest.mark.parametrize('source', ['built-in', 'dataset'])
+def test_home_poses_put_the_hand_at_the_lexicon_home(core, source, tmp_path):
+    home = HOME_ARM_POSITIONS if source == 'built-in' else home_arm_positions()[0]
+    robot = core.world.robot
+    saved = robot.positions(ARM_JOINTS)
+    try:
+        robot.reset(dict(zip(ARM_JOINTS, home)))
+        position, _ = robot.hand_pose()
+        np.testing.assert_allclose(position, core.world.lexicon.home, atol=1e-3)
+    finally:
+        robot.reset(dict(zip(ARM_JOINTS, saved)))
+
+
+def test_the_core_starts_at_the_configured_pose():
+    start = (-0.5, 0.6, 0.5, 1.1, -0.5, -0.2, 0.1)
+    bridge = BridgeCore.create(BridgeConfig(start_arm=start, start_neck=(0.1, 0.0, -0.2)))
+    try:
+        np.testing.assert_allclose(bridge.world.robot.positions(ARM_JOINTS), start, atol=1e-9)
+        np.testing.assert_allclose(bridge.world.robot.positions(NECK_JOINTS), (0.1, 0.0, -0.2), atol=1e-9)
+    finally:
+        bridge.close()
+
+
+def test_home_comes_from_the_dataset_or_falls_back(tmp_path):
+    dataset = tmp_path / 'd.json'
+    dataset.write_text(json.dumps({'recording': {'home_joints_rad': [0.1] * 7}}))
+    assert home_arm_positions(dataset) == ((0.1,) * 7, f'home_joints_rad of {dataset}')
+    for text in ('{}', 'not json', json.dumps({'recording': {'home_joints_rad': [0.1] * 6}}),
+                 json.dumps({'recording': {'home_joints_rad': ['x'] * 7}})):
+        dataset.write_text(text)
+        home, source = home_arm_positions(dataset)
+        assert home == HOME_ARM_POSITIONS and 'built-in' in source and str(dataset) in source
+    assert home_arm_positions(tmp_path / 'missing.json')[0] == HOME_ARM_POSITIONS
 
 
 def test_advance_keeps_simulated_time_with_the_wall_clock(core):

@@ -9,6 +9,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 
 from icub_bridge.conversion import msg_to_image
+from icub_bridge.simulation import home_arm_positions
 from icub_sim.camera import CameraIntrinsics
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
 from rosgraph import GraphClient, NodeProcess, wait_for
@@ -16,7 +17,7 @@ from rosgraph import GraphClient, NodeProcess, wait_for
 pytestmark = pytest.mark.graph
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 ARM_POSE = dict(zip(ARM_JOINTS, (-0.7, 0.5, 0.3, 1.3, 0.2, -0.3, 0.1)))
-HOME = dict(zip(ARM_JOINTS, (-0.4414, 0.7528, 0.7621, 1.0091, -0.7870, -0.2753, 0.0139)))
+HOME = dict(zip(ARM_JOINTS, home_arm_positions()[0]))
 
 
 class Bridge:
@@ -89,6 +90,12 @@ def bridge(ros_context, ros_env, tmp_path_factory):
 
 def changed_fraction(a, b, threshold=30):
     return float((np.abs(a.astype(int) - b.astype(int)).sum(axis=2) > threshold).mean())
+
+
+def test_the_bridge_starts_with_the_hand_at_home(bridge):
+    # The first test on this bridge: nothing has moved the arm yet.
+    np.testing.assert_allclose(bridge.positions(ARM_JOINTS), list(HOME.values()), atol=0.01)
+    assert 'start pose: the hand at home' in bridge.process.log()
 
 
 def test_rates(bridge):

@@ -19,7 +19,7 @@ from icub_sim.render_process import RenderError
 from .commands import CommandError
 from .conversion import (ConversionError, camera_info_msg, image_to_msg, joint_command_from_msg,
                          joint_state_msg)
-from .simulation import HOME_ARM_POSITIONS, NECK_ZERO, BridgeConfig, BridgeCore
+from .simulation import NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
 
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 RENDER_RESTART_PERIOD_S = 5.0
@@ -28,10 +28,11 @@ RENDER_RESTART_PERIOD_S = 5.0
 class ICubBridge(Node):
     def __init__(self):
         super().__init__('icub_bridge')
+        home, home_source = home_arm_positions(self.declare_parameter('dataset_path', '').value)
         config = BridgeConfig(
             model=self.declare_parameter('model', 'iCubGazeboV2_7').value,
             lexicon_path=self.declare_parameter('lexicon_path', '').value or None,
-            start_arm=tuple(self.declare_parameter('start_arm', list(HOME_ARM_POSITIONS)).value),
+            start_arm=tuple(self.declare_parameter('start_arm', list(home)).value),
             start_neck=tuple(self.declare_parameter('start_neck', list(NECK_ZERO)).value),
             arm_duration=self.declare_parameter('arm_move_time', 1.0).value,
             neck_duration=self.declare_parameter('neck_move_time', 0.75).value,
@@ -62,6 +63,8 @@ class ICubBridge(Node):
                                  lambda msg: self._on_object(msg, topics['object']), COMMAND_QOS)
         self.create_timer(1.0 / control_rate, self._on_control_tick)
         self.create_timer(1.0 / joint_state_rate, self._publish_joint_state)
+        if config.start_arm == tuple(home):
+            self.get_logger().info(f'start pose: the hand at home, from the {home_source}')
         self.get_logger().info(
             f'simulating {config.model}: joint states at {joint_state_rate:g} Hz, camera at '
             f'{1.0 / config.camera_period:g} Hz, physics in real time at 240 Hz')

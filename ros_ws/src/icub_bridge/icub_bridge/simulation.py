@@ -6,25 +6,45 @@ Time is passed in (seconds of a monotonic clock), never read here.
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 from icub_sim.render_process import RenderProcess, RenderSettings
 from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TIME_STEP, World
-from icub_sim.lexicon import load_lexicon
+from icub_sim.lexicon import load_lexicon, repo_root
 
 from .commands import JointCommand, ObjectCommand, parse_object_command, validate_joint_command
 
 # The right hand at the lexicon's home (-0.29, 0.16, 0.0) with the Table 1 orientation,
 # from damped least-squares IK on the 7 arm joints (torso at zero), started mid-range;
-# position error < 1e-7 m. Until the project's kinematics module provides it, a default.
+# position error < 1e-7 m. Used only when there is no data set to take home from.
 HOME_ARM_POSITIONS = (-0.4414, 0.7528, 0.7621, 1.0091, -0.7870, -0.2753, 0.0139)
+DEFAULT_DATASET = Path('data') / 'dataset_v1.json'
 NECK_ZERO = (0.0, 0.0, 0.0)
 PUBLISHED_JOINTS = ARM_JOINTS + NECK_JOINTS + TORSO_JOINTS
 # More lag than this (a stalled process, a suspended laptop) is dropped, not caught up:
 # replaying seconds of physics at once would freeze the joint stream while it runs.
 MAX_LAG_S = 0.25
+
+
+def home_arm_positions(dataset_path: str | Path | None = None) -> tuple[tuple[float, ...], str]:
+    """The arm joints every recorded sequence starts from, and where they came from.
+
+    The data set's `recording.home_joints_rad` (docs/dataset.md), so that the robot starts
+    where the network's trajectories do; HOME_ARM_POSITIONS when there is no usable data set.
+    """
+    path = Path(dataset_path) if dataset_path else repo_root() / DEFAULT_DATASET
+    try:
+        home = json.loads(path.read_text())['recording']['home_joints_rad']
+        home = tuple(float(v) for v in home)
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        return HOME_ARM_POSITIONS, f'built-in IK home ({path}: {type(err).__name__}: {err})'
+    if len(home) != len(ARM_JOINTS) or not all(math.isfinite(v) for v in home):
+        return HOME_ARM_POSITIONS, f'built-in IK home ({path}: home_joints_rad is not 7 numbers)'
+    return home, f'home_joints_rad of {path}'
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from std_msgs.msg import String
 from icub_sim.robot import ARM_JOINTS
 
 from .conversion import msg_to_image
-from .simulation import HOME_ARM_POSITIONS
+from .simulation import home_arm_positions
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 REACHED_RAD = 0.01
@@ -72,7 +72,7 @@ def run(client: SnapshotClient, args) -> int:
         log.info(f'placed {args.place!r}')
     if args.home:
         client.spin_until(lambda: client.arm_pub.get_subscription_count() > 0, args.timeout)
-        targets = dict(zip(ARM_JOINTS, HOME_ARM_POSITIONS))
+        targets = dict(zip(ARM_JOINTS, home_arm_positions(args.dataset)[0]))
         client.arm_pub.publish(JointState(name=list(targets), position=list(targets.values())))
         if not client.spin_until(lambda: arm_error(client.joints, targets) < REACHED_RAD, args.timeout):
             log.error(f'arm still {arm_error(client.joints, targets):.3f} rad from home')
@@ -92,6 +92,7 @@ def main(args=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--place', help="a /sim/object string, e.g. 'KNIFE' or 'KNIFE -0.3 0.05 0.2'")
     parser.add_argument('--home', action='store_true', help='move the right hand to the home position first')
+    parser.add_argument('--dataset', help='data set whose home pose --home uses (default data/dataset_v1.json)')
     parser.add_argument('--out', default='out/frame.png', help='PNG file to write')
     parser.add_argument('--settle', type=float, default=0.5, help='seconds to wait before the frame')
     parser.add_argument('--timeout', type=float, default=30.0)
