@@ -258,3 +258,17 @@ def _children(pid):
         if int(fields[1]) == pid:
             found.append(int(status.parent.name))
     return found
+
+
+@pytest.mark.parametrize('parameter, expected', [
+    ('camera_rate:=0.0', 'camera_rate must be a positive rate'),
+    ('start_arm:=[0.1, 0.2]', 'start_arm needs 7 values'),
+    ('lexicon_path:=/no/such/lexicon.json', 'lexicon file not found')])
+def test_a_bad_parameter_stops_the_bridge_with_the_reason(ros_env, tmp_path, parameter, expected):
+    process = NodeProcess('icub_bridge', ros_env, args=['--ros-args', '-p', parameter], log_dir=tmp_path)
+    try:
+        assert wait_for(lambda: not process.alive(), 30.0), 'bridge kept running'
+    finally:
+        code = process.stop()
+    assert code == 2
+    assert expected in process.log_path.read_text()

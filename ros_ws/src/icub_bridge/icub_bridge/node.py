@@ -36,10 +36,10 @@ class ICubBridge(Node):
             start_neck=tuple(self.declare_parameter('start_neck', list(NECK_ZERO)).value),
             arm_duration=self.declare_parameter('arm_move_time', 1.0).value,
             neck_duration=self.declare_parameter('neck_move_time', 0.75).value,
-            camera_period=1.0 / self.declare_parameter('camera_rate', 15.0).value,
+            camera_period=1.0 / self._rate('camera_rate', 15.0),
             cull_legs=self.declare_parameter('cull_hidden_legs', True).value)
-        control_rate = self.declare_parameter('control_rate', 100.0).value
-        joint_state_rate = self.declare_parameter('joint_state_rate', 100.0).value
+        control_rate = self._rate('control_rate', 100.0)
+        joint_state_rate = self._rate('joint_state_rate', 100.0)
         self.camera_frame = self.declare_parameter('camera_frame_id', 'head_camera_optical').value
         topics = {key: self.declare_parameter(f'{key}_topic', default).value for key, default in (
             ('joint_states', '/icub/joint_states'), ('image', '/icub/camera/image_raw'),
@@ -68,6 +68,12 @@ class ICubBridge(Node):
         self.get_logger().info(
             f'simulating {config.model}: joint states at {joint_state_rate:g} Hz, camera at '
             f'{1.0 / config.camera_period:g} Hz, physics in real time at 240 Hz')
+
+    def _rate(self, name, default):
+        rate = self.declare_parameter(name, default).value
+        if not rate > 0:
+            raise ValueError(f'parameter {name} must be a positive rate in Hz, got {rate}')
+        return rate
 
     # --- timers -------------------------------------------------------------------------
     def _on_control_tick(self):
@@ -127,7 +133,11 @@ def main(args=None):
     rclpy.init(args=args)
     node = None
     try:
-        node = ICubBridge()
+        try:
+            node = ICubBridge()
+        except ValueError as err:  # a bad parameter or lexicon: say which, no traceback
+            rclpy.logging.get_logger('icub_bridge').fatal(str(err))
+            return 2
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
