@@ -125,7 +125,11 @@ def plan_joint_path(kinematics: ArmKinematics, primitive: MotorPrimitive, home: 
     instead of taking another branch of the redundant arm's solutions on the way back.
     """
     what = f'action {primitive.action}: target {tuple(float(v) for v in primitive.target)}'
-    target_check = kinematics.solve_global(primitive.target, primitive.orientation, home.joints)
+    # Reachability first, so a bad lexicon entry fails with its name rather than mid-path;
+    # the restarts are only needed when the solve from home falls short.
+    target_check = kinematics.solve(primitive.target, primitive.orientation, home.joints)
+    if target_check.position_error_m > kinematics.settings.accept_m:
+        target_check = kinematics.solve_global(primitive.target, primitive.orientation, home.joints)
     kinematics.check_reachable(target_check, what)
     waypoints = primitive.cycle_waypoints()
     half = len(waypoints) // 2
