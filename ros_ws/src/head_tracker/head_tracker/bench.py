@@ -26,7 +26,7 @@ import numpy as np
 import pybullet
 
 from icub_sim.features import tool_features
-from icub_sim.robot import ARM_JOINTS, HEAD_LINK
+from icub_sim.robot import ARM_JOINTS, HEAD_LINK, quiet_stdio
 from icub_sim.world import PLACEMENT_X, PLACEMENT_Y, TABLE_TOP_Z, World
 
 from object_detector.calibrate import DEFAULT_MODEL_PATH
@@ -163,14 +163,15 @@ def settle_benchmark(world, kinematics, detector, rng, spots, duration):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description='perception benchmark: one JSON line')
     parser.add_argument('--placements', type=int, default=24, help='random placements per tool')
-    parser.add_argument('--arm-placements', type=int, default=4, help='per tool, arm over the table')
+    parser.add_argument('--arm-placements', type=int, default=8, help='per tool, arm over the table')
     parser.add_argument('--settle-spots', type=int, default=3, help='tool spots for the settle test')
     parser.add_argument('--settle-duration', type=float, default=3.0)
     parser.add_argument('--seed', type=int, default=2017)
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
-    world = World.create()
-    kinematics = EyeKinematics.load()
+    with quiet_stdio():  # PyBullet greets on stdout: keep it to the one JSON line
+        world = World.create()
+        kinematics = EyeKinematics.load()
     detector = TimedDetector(ObjectDetector(world.lexicon, ShapeModel.load(DEFAULT_MODEL_PATH),
                                             world.camera.intrinsics.matrix(), TABLE_TOP_Z))
     try:
