@@ -1,0 +1,136 @@
+"""Forward pass and hand-written back-propagation through time for S seeds at once.
+
+Weights carry a leading seed dimension: W_in (S, 57, H) maps input+bias to hidden,
+W_out (S, H+1, 49) maps hidden+bias to the outputs. Every tensor below is time-major,
+(T, S, N, ...), so that a time slice is contiguous. Autograd would record ~100 tiny ops
+per step; writing the gradient out keeps the step to a handful of batched matmuls.
+
+The loss is E = 0.5 * sum(mask * (y - d)^2) / N over time steps, outputs and the N
+sequences (one seed's E does not depend on another seed's weights, so the gradient of the
+sum over seeds is every seed's own gradient). The gradient is exact, through the state
+units (and, in closed loop, through the fed-back joints) over all 12 steps.
+"""
+from dataclasses import dataclass
+
+import torch
+
+from .data import IN_JOINTS, IN_STATE, OUT_JOINTS, STEPS
+
+
+@dataclass
+class Rollout:
+    hidden: torch.Tensor    # (T, S, N, H)
+    outputs: torch.Tensor   # (S, T*N, 49): seed-major, so the big matmuls are one bmm per seed
+    hidden_by_seed: torch.Tensor  # (S, T*N, H)
+    joints_in: torch.Tensor  # (T, S, N, 7) proprioception the net read
+    state: torch.Tensor     # (T+1, S, N, 7) state units; state[t+1] = motor output at t
+    closed_loop: bool
+
+
+def forward(W_in, W_out, static, joint_rows, closed_loop, noise=None):
+    """Run N sequences for STEPS steps. joint_rows (N, 13, 7): the recorded normalised joints
+    (teacher forcing reads rows 0..11; closed loop reads only row 0, then its own output).
+    noise (T, S, N, 7) or None is added to the proprioceptive input."""
+    S, H = W_in.shape[0], W_in.shape[2]
+    N, T = static.shape[0], STEPS
+    dtype = W_in.dtype
+    w_joint, w_state = W_in[:, IN_JOINTS], W_in[:, IN_STATE]
+    w_motor, b_motor = W_out[:, :H, OUT_JOINTS], W_out[:, H:, OUT_JOINTS]
+    rows = joint_rows.transpose(0, 1)[:T]                      # (T, N, 7)
+    fixed_joints = torch.zeros(T, S, N, 7, dtype=dtype)        # the part of the input not fed back
+    if closed_loop:
+        fixed_joints[0] = rows[0]
+    else:
+        fixed_joints[:] = rows[:, None]
+    if noise is not None:
+        fixed_joints += noise
+    # Everything that does not depend on the fed-back motor output, for all steps at once.
+    base = torch.matmul(static, W_in) + torch.matmul(fixed_joints, w_joint)   # (T, S, N, H)
+    w_feedback = w_state + w_joint if closed_loop else w_state
+    hidden = torch.empty(T, S, N, H, dtype=dtype)
+    state = torch.empty(T + 1, S, N, 7, dtype=dtype)
+    state[0] = 0.5
+    # Step 0 reads state 0.5 through the state weights only (its joints are the recorded home).
+    torch.sigmoid(torch.baddbmm(base[0], state[0], w_state), out=hidden[0])
+    torch.sigmoid(torch.baddbmm(b_motor, hidden[0], w_motor), out=state[1])
+    for t in range(1, T):
+        torch.sigmoid(torch.baddbmm(base[t], state[t], w_feedback), out=hidden[t])
+        torch.sigmoid(torch.baddbmm(b_motor, hidden[t], w_motor), out=state[t + 1])
+    hidden_by_seed = hidden.transpose(0, 1).reshape(S, T * N, H)
+    outputs = torch.baddbmm(W_out[:, H:], hidden_by_seed, W_out[:, :H]).sigmoid_()
+    joints_in = fixed_joints
+    if closed_loop:
+        joints_in = fixed_joints.clone()
+        joints_in[1:] += state[1:T]
+    return Rollout(hidden, outputs, hidden_by_seed, joints_in, state, closed_loop)
+
+
+def targets_over_time(patterns):
+    """(1, T*N, 49) targets, time-major rows: the constant word/feature targets and joint
+    row t+1 at step t."""
+    T, N = STEPS, patterns.static.shape[0]
+    d = patterns.targets[None].repeat(T, 1, 1)
+    d[:, :, OUT_JOINTS] = patterns.joints.transpose(0, 1)[1:T + 1]
+    return d.reshape(1, T * N, -1)
+
+
+def mask_over_time(patterns):
+    """(1, T*N, 49) mask, or None when every output of every sequence carries an error."""
+    if bool((patterns.mask == 1).all()):
+        return None
+    return patterns.mask.repeat(STEPS, 1)[None]
+
+
+def output_error(rollout, targets, mask):
+    """(y - d), zero where the mask removes the error: (S, T*N, 49)."""
+    diff = rollout.outputs - targets
+    if mask is not None:
+        diff.mul_(mask)
+    return diff
+
+
+def errors(diff, mask):
+    """Per-seed (loss E, MSE over the trained outputs, MSE over the motor outputs)."""
+    S, rows, width = diff.shape
+    n_err = rows * width if mask is None else float(mask.sum())
+    n_motor = rows * 7 if mask is None else float(mask[..., OUT_JOINTS].sum())
+    flat = diff.view(S, 1, rows * width)
+    per_seed = torch.bmm(flat, flat.transpose(1, 2)).view(S)   # sum of squares in one BLAS pass
+    motor = diff[..., OUT_JOINTS]
+    mse_motor = (motor * motor).sum((1, 2)) / max(n_motor, 1.0)
+    return 0.5 * per_seed * STEPS / rows, per_seed / n_err, mse_motor
+
+
+def backward(W_in, W_out, static, rollout, diff):
+    """Exact dE/dW_in, dE/dW_out for every seed (same shapes as the weights), from the
+    masked output error diff = output_error(...). diff is overwritten."""
+    S, H, T, N = W_in.shape[0], W_in.shape[2], STEPS, static.shape[0]
+    y, h = rollout.outputs, rollout.hidden
+    slope = torch.addcmul(y, y, y, value=-1.0)                 # y (1 - y), logistic derivative
+    dz = diff.mul_(slope)                                      # (S, T*N, 49); the 1/N comes last
+    dh_local = torch.bmm(dz, W_out[:, :H].transpose(1, 2)).view(S, T, N, H)
+    dz4 = dz.view(S, T, N, -1)
+    motor_slope = slope.view(S, T, N, -1)[..., OUT_JOINTS]
+    hidden_slope = h * (1.0 - h)
+    w_motor_t = W_out[:, :H, OUT_JOINTS].transpose(1, 2)       # (S, 7, H)
+    w_state = W_in[:, IN_STATE]
+    w_feedback_t = (w_state + W_in[:, IN_JOINTS] if rollout.closed_loop else w_state).transpose(1, 2)
+    da = torch.empty_like(h)
+    grad_motor = None                                          # dE/d(motor output at t) from t+1
+    for t in range(T - 1, -1, -1):
+        if grad_motor is None:
+            dh = dh_local[:, t]
+        else:
+            dz_feedback = grad_motor.mul_(motor_slope[:, t])
+            dz4[:, t, :, OUT_JOINTS] += dz_feedback
+            dh = torch.baddbmm(dh_local[:, t], dz_feedback, w_motor_t)
+        torch.mul(dh, hidden_slope[t], out=da[t])
+        if t > 0:
+            grad_motor = torch.bmm(da[t], w_feedback_t)
+    g_out = torch.empty_like(W_out)
+    g_out[:, :H] = torch.bmm(rollout.hidden_by_seed.transpose(1, 2), dz)
+    g_out[:, H] = dz.sum(1)
+    g_in = torch.matmul(static.T, da.sum(0))                   # words, features, bias
+    g_in[:, IN_JOINTS] += torch.einsum("tsni,tsnh->sih", rollout.joints_in, da)
+    g_in[:, IN_STATE] += torch.einsum("tsni,tsnh->sih", rollout.state[:T], da)
+    return g_in.div_(N), g_out.div_(N)

@@ -1,0 +1,52 @@
+"""Run trained weights on commands and score the produced trajectories by DTW.
+
+Shared by training (to pick the best seed) and evaluation; never called inside the
+training loop.
+"""
+import numpy as np
+import torch
+
+from . import bptt, dtw
+from .data import OUT_JOINTS, denormalise
+
+
+def reference_targets(dataset):
+    """The 12 basic actions' recorded trajectories (13, 7) rad, lexicon order, from stage II."""
+    names = [a["name"] for a in dataset["lexicon"]["actions"]]
+    by_action = {s["action"]: s for s in dataset["sequences"] if s["stage"] == 2}
+    missing = [n for n in names if n not in by_action]
+    if missing:
+        raise ValueError(f"dataset has no stage II sequence for {missing}")
+    return names, np.array([by_action[n]["joints_rad"] for n in names], dtype=np.float64)
+
+
+def run(w_in, w_out, patterns, closed_loop):
+    with torch.no_grad():
+        return bptt.forward(w_in, w_out, patterns.static, patterns.joints, closed_loop)
+
+
+def produced_rad(rollout, patterns, lower, upper):
+    """(S, N, 13, 7) rad: the recorded start row, then the 12 motor outputs de-normalised (Eq. 5)."""
+    motor = rollout.outputs[..., OUT_JOINTS].permute(1, 2, 0, 3).numpy()      # (S, N, T, 7)
+    start = np.broadcast_to(patterns.joints[:, 0].numpy()[None, :, None], (motor.shape[0], motor.shape[1], 1, 7))
+    return denormalise(np.concatenate([start, motor], axis=2), lower, upper)
+
+
+def nearest_scores(distances, patterns, action_names, iterative_of):
+    """distances (S, N, 12). Returns dict of (S, N) arrays: nearest index among all 12,
+    correct among all 12, correct among the 6 of the command's class."""
+    truth = np.array([action_names.index(a) for a in patterns.actions])
+    nearest_all = distances.argmin(-1)
+    same_class = np.array([[iterative_of[a] == iterative_of[b] for b in action_names] for a in patterns.actions])
+    masked = np.where(same_class[None], distances, np.inf)
+    return {"nearest": nearest_all, "correct_all": nearest_all == truth[None],
+            "correct_class": masked.argmin(-1) == truth[None]}
+
+
+def closed_loop_accuracy(w_in, w_out, patterns, dataset, lower, upper):
+    """Per-seed share of commands nearest (DTW, among their class and among all 12) to their own target."""
+    names, targets = reference_targets(dataset)
+    iterative_of = {a["name"]: a["iterative"] for a in dataset["lexicon"]["actions"]}
+    produced = produced_rad(run(w_in, w_out, patterns, True), patterns, lower, upper)
+    s = nearest_scores(dtw.matrix(produced, targets), patterns, names, iterative_of)
+    return (s["correct_all"] & s["correct_class"]).mean(1), s

@@ -1,0 +1,114 @@
+"""grounding_train: three-stage training of all seeds at once, then checkpoints + metrics.json.
+
+  grounding_train --preset default --seeds 25 --out runs/NAME [--data PATH]
+"""
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from . import checkpoint, scoring
+from .config import PRESETS, get_preset
+from .data import build_patterns, load_dataset, normalisation_limits, stage_sequences
+from .trainer import seed_list, train_all_stages
+
+
+def summarise_stage(r):
+    ep = r.epochs[r.converged]
+    return {"seeds_converged": int(r.converged.sum()), "seeds": int(len(r.converged)),
+            "epochs_median": float(np.median(r.epochs)), "epochs_min": int(r.epochs.min()),
+            "epochs_max": int(r.epochs.max()),
+            "converged_epochs_median": float(np.median(ep)) if len(ep) else None,
+            "mse_start_median": float(np.median(r.mse_start)), "mse_end_median": float(np.median(r.mse_end)),
+            "motor_mse_end_median": float(np.median(r.motor_mse_end))}
+
+
+def stage_blob(r):
+    return {"w_in": r.w_in.to(torch.float64), "w_out": r.w_out.to(torch.float64),
+            "epochs": r.epochs.tolist(), "converged": r.converged.tolist(),
+            "mse_start": r.mse_start.tolist(), "mse_end": r.mse_end.tolist(),
+            "motor_mse_end": r.motor_mse_end.tolist(), "curve": torch.tensor(r.curve)}
+
+
+def train_run(config, out, max_epochs=None, show_progress=True):
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    dataset = load_dataset(config.data_path)
+    lower, upper = normalisation_limits(dataset, config)
+    total = 3 * (config.max_epochs if max_epochs is None else max_epochs)
+    bar = tqdm(total=total, unit="ep", disable=not show_progress, desc="training")
+    state = {"stage": 1, "done": 0}
+
+    def progress(stage, n, active):
+        if stage != state["stage"]:              # jump over the epochs a finished stage skipped
+            bar.update(total // 3 * (stage - 1) - bar.n)
+            state["stage"] = stage
+        state["done"] += n
+        if state["done"] % 50 == 0:
+            bar.update(50)
+            bar.set_postfix(stage=stage, active_seeds=active)
+
+    t0 = time.perf_counter()
+    results = train_all_stages(dataset, config, lower, upper, progress, max_epochs)
+    seconds = time.perf_counter() - t0
+    bar.update(total - bar.n)
+    bar.close()
+
+    # Closed-loop accuracy after II (stage II commands) and after III (all 24): picks `best`.
+    acc = {}
+    for stage, stages in ((2, (2,)), (3, (2, 3))):
+        pats = build_patterns(dataset, stage_sequences(dataset, stages), config, lower, upper)
+        r = results[stage - 1]
+        acc[stage], _ = scoring.closed_loop_accuracy(r.w_in.double(), r.w_out.double(), pats, dataset, lower, upper)
+    seeds = seed_list(config)
+    score = acc[3] + 1e-3 * acc[2] - 1e-6 * results[2].mse_end   # ties: stage II, then training error
+    best = seeds[int(np.argmax(score))]
+
+    stages = [stage_blob(r) for r in results]
+    checkpoint.save(out / "checkpoint.pt", config, dataset, lower, upper, stages, seeds, best)
+    k = seeds.index(best)
+    best_stages = [dict(s, w_in=s["w_in"][k:k + 1], w_out=s["w_out"][k:k + 1]) for s in stages]
+    checkpoint.save(out / "best.pt", config, dataset, lower, upper, best_stages, [best], best)
+    seed_epochs = int(sum(r.epochs.sum() for r in results))
+    metrics = {
+        "config": config.to_dict(), "data": str(config.data_path),
+        "synthetic_data": bool(dataset.get("synthetic", False)),
+        "train_seconds": seconds, "seed_epochs": seed_epochs,
+        "seed_epochs_per_s": seed_epochs / seconds if seconds > 0 else None,
+        "stages": {str(i + 1): summarise_stage(r) for i, r in enumerate(results)},
+        "closed_loop_accuracy_per_seed": {str(s): acc[s].tolist() for s in acc},
+        "closed_loop_accuracy_mean": {str(s): float(acc[s].mean()) for s in acc},
+        "best_seed": best, "seeds": seeds,
+    }
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description="Train the Jordan P-RNN through stages I-III for many seeds at once.")
+    p.add_argument("--preset", default="default", choices=sorted(PRESETS))
+    p.add_argument("--seeds", type=int, help="number of seeds (default: the preset's, 25)")
+    p.add_argument("--first-seed", type=int)
+    p.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
+    p.add_argument("--data", help="dataset file (default data/dataset_v1.json)")
+    p.add_argument("--max-epochs", type=int, help="epoch cap per stage (default 10000)")
+    p.add_argument("--threads", type=int, help="torch threads (default 1: faster for this tiny net)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    a = p.parse_args(argv)
+    config = get_preset(a.preset, seeds=a.seeds, first_seed=a.first_seed, data_path=a.data,
+                        max_epochs=a.max_epochs, num_threads=a.threads)
+    m = train_run(config, a.out, show_progress=not a.quiet)
+    for s, v in m["stages"].items():
+        print(f"stage {s}: {v['seeds_converged']}/{v['seeds']} converged, epochs median {v['epochs_median']:.0f} "
+              f"[{v['epochs_min']}, {v['epochs_max']}], MSE {v['mse_end_median']:.2e}")
+    print(f"closed-loop nearest-target accuracy: after II {m['closed_loop_accuracy_mean']['2']:.3f}, "
+          f"after III {m['closed_loop_accuracy_mean']['3']:.3f}; best seed {m['best_seed']}")
+    print(f"{m['seed_epochs']} seed-epochs in {m['train_seconds']:.1f} s ({m['seed_epochs_per_s']:.0f}/s) -> {a.out}")
+
+
+if __name__ == "__main__":
+    main()
