@@ -5,7 +5,6 @@ from icub_sim.dataset import build_dataset, dumps, record_lexicon
 from icub_sim.lexicon import load_lexicon, repo_root
 
 LEXICON_FILE = repo_root() / 'data' / 'lexicon.json'
-COMMITTED_DATASET = repo_root() / 'data' / 'dataset_v1.json'
 
 
 @pytest.fixture(scope='session')

@@ -6,7 +6,6 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import COMMITTED_DATASET, LEXICON_FILE
 from icub_sim.dataset import dumps, lexicon_digest, main, record_lexicon, write_atomic
 from icub_sim.features import feature_table
 from icub_sim.kinematics import UnreachableError
@@ -14,6 +13,8 @@ from icub_sim.lexicon import LexiconError, parse_lexicon, repo_root
 from icub_sim.normalisation import NormalisationRange
 from icub_sim.robot import ARM_JOINTS
 
+LEXICON_FILE = repo_root() / 'data' / 'lexicon.json'
+COMMITTED_DATASET = repo_root() / 'data' / 'dataset_v1.json'
 CONTRACT_TOP = ('format', 'version', 'lexicon', 'lexicon_sha256', 'steps', 'joint_names',
                 'normalisation', 'action_words', 'object_words', 'features', 'sequences')
 CONTRACT_SEQUENCE = ('stage', 'action_word', 'object_word', 'action', 'tool', 'iterative',
