@@ -30,9 +30,12 @@ def detector(world):
 
 @pytest.fixture
 def neutral(world):
-    """Arm down, neck at zero, table empty, before and after the test."""
-    from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
-    zero = {name: 0.0 for name in ARM_JOINTS + NECK_JOINTS}
+    """Every joint at zero (as World.create leaves it), table empty, before and after the test.
+
+    All joints, not only arm and neck: physics in an earlier test lets the torso drift a
+    little, and the eye pose is computed for the torso at zero.
+    """
+    zero = {name: 0.0 for name in world.robot.joint_names}
     world.robot.reset(zero)
     world.clear_tool()
     yield world

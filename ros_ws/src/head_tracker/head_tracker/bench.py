@@ -111,7 +111,7 @@ def features_benchmark(world, kinematics, detector, rng, placements, arm_placeme
                 detection = detector.detect(world.render(), kinematics.eye_pose(neck))
             if detection.blob is not None:
                 shift = tracker.solve(neck, detection.blob.centroid, tracker.params.centre)
-                neck = {**neck, **tracker._bounded(neck, shift)}
+                neck = {**neck, **tracker.bounded(neck, shift)}
                 world.robot.reset(neck)
                 detection = detector.detect(world.render(), kinematics.eye_pose(neck))
             prefix = 'arm_' if arm is not None else ''

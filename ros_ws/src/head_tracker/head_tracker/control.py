@@ -69,7 +69,7 @@ class HeadTracker:
         error = math.hypot(u - self.params.centre[0], v - self.params.centre[1])
         if error <= self.params.deadband_px:
             return self._hold(TrackState.CENTRED, f'target centred ({error:.1f} px off)')
-        goal = self._bounded(neck, self.solve(neck, (u, v), self.params.centre))
+        goal = self.bounded(neck, self.solve(neck, (u, v), self.params.centre))
         if max(abs(goal[j] - neck.get(j, 0.0)) for j in (PITCH, YAW)) < self.params.min_step:
             return self._hold(TrackState.CENTRED, f'target {error:.1f} px off, within a minimal step')
         self.busy_until = now + self.params.move_duration
@@ -90,7 +90,8 @@ class HeadTracker:
         self.state = state
         return Decision(None, note if changed else '')
 
-    def _bounded(self, neck: dict, goal: dict) -> dict:
+    def bounded(self, neck: dict, goal: dict) -> dict:
+        """The goal moved at most max_step from `neck` per joint, inside the joint limits."""
         out = {}
         for joint in (PITCH, YAW):
             start = neck.get(joint, 0.0)
