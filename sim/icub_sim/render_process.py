@@ -28,6 +28,13 @@ READY = 'ready'
 # their meshes there cuts a frame from ~57 ms to ~35 ms. Looking further down, they are drawn.
 LEG_LINK_MARKERS = ('hip', 'leg', 'ankle')
 LEGS_CULLED_FROM_NECK_PITCH = 0.0
+# The eye sits inside the head: these links never show in its image (checked over random
+# arm and neck poses), yet the head is the most detailed mesh of all.
+NEVER_SEEN_LINKS = ('head', 'neck_2')
+# A link whose bounding box, grown by this much, lies wholly outside the view is not drawn.
+# The box is PyBullet's (of the collision shapes); the margin covers visual meshes that
+# stick out of them.
+VIEW_MARGIN_M = 0.03
 INVISIBLE = (1.0, 1.0, 1.0, 0.0)
 VISUAL_LINK, VISUAL_RGBA = 1, 7  # getVisualShapeData tuple indices
 
@@ -40,38 +47,72 @@ class RenderError(RuntimeError):
 class RenderSettings:
     model: str = DEFAULT_MODEL
     lexicon_path: str | None = None
-    cull_legs: bool = True
+    cull_hidden: bool = True
 
 
-class LegCulling:
-    """Hides the leg meshes of a render replica while the neck pose cannot see them."""
+def outside_view(corners: np.ndarray, eye, gaze, up, intrinsics: CameraIntrinsics) -> bool:
+    """True if all the points lie beyond one plane of the camera's view frustum."""
+    z = gaze / np.linalg.norm(gaze)
+    y = -up / np.linalg.norm(up)  # image rows grow downwards
+    x = np.cross(y, z)
+    p = (corners - eye) @ np.stack([x, y, z]).T  # camera coordinates, one row per point
+    k = intrinsics
+    inside = (  # each column: the point is on the visible side of one plane
+        p[:, 2] > k.near,
+        k.fx * p[:, 0] + k.cx * p[:, 2] >= 0,                 # u >= 0
+        k.fx * p[:, 0] + (k.cx - k.width) * p[:, 2] <= 0,     # u <= width
+        k.fy * p[:, 1] + k.cy * p[:, 2] >= 0,                 # v >= 0
+        k.fy * p[:, 1] + (k.cy - k.height) * p[:, 2] <= 0)    # v <= height
+    return any(not plane.any() for plane in inside)
+
+
+class MeshCulling:
+    """Hides the robot meshes a render replica cannot see, so the TinyRenderer skips them.
+
+    Three rules, each exact for the image: the head links around the eye always, the legs
+    while neck_pitch >= 0 (occluded), and any link whose grown bounding box is outside the
+    view frustum.
+    """
 
     def __init__(self, world):
+        self.world = world
         self.client = world.client
         self.body = world.robot.body_id
-        legs = {index for name, index in world.robot.links.items()
-                if any(marker in name for marker in LEG_LINK_MARKERS)}
-        # A link may have several meshes, each with its own colour: (link, shape, rgba).
-        self.colours = []
-        shapes_seen: dict[int, int] = {}
+        self.legs = {index for name, index in world.robot.links.items()
+                     if any(marker in name for marker in LEG_LINK_MARKERS)}
+        # A link may have several meshes, each with its own colour: link -> [(shape, rgba)].
+        self.colours: dict[int, list] = {}
         for shape in self.client.getVisualShapeData(self.body):
-            link = shape[VISUAL_LINK]
-            index = shapes_seen.get(link, 0)
-            shapes_seen[link] = index + 1
-            if link in legs:
-                self.colours.append((link, index, shape[VISUAL_RGBA]))
-        self.hidden = False
+            meshes = self.colours.setdefault(shape[VISUAL_LINK], [])
+            meshes.append((len(meshes), shape[VISUAL_RGBA]))
+        self.never_seen = {world.robot.links[name] for name in NEVER_SEEN_LINKS}
+        self.hidden: set[int] = set()
+
+    def invisible_links(self, neck_pitch: float) -> set[int]:
+        from .robot import HEAD_LINK
+        camera = self.world.camera
+        eye, gaze, up = camera.pose(*self.world.robot.link_pose(HEAD_LINK))
+        hidden = set(self.never_seen)
+        if neck_pitch >= LEGS_CULLED_FROM_NECK_PITCH:
+            hidden |= self.legs
+        for link in self.colours:
+            if link in hidden:
+                continue
+            low, high = (np.array(v) for v in self.client.getAABB(self.body, link))
+            low, high = low - VIEW_MARGIN_M, high + VIEW_MARGIN_M
+            corners = np.array([[a, b, c] for a in (low[0], high[0]) for b in (low[1], high[1])
+                                for c in (low[2], high[2])])
+            if outside_view(corners, eye, gaze, up, camera.intrinsics):
+                hidden.add(link)
+        return hidden
 
     def update(self, neck_pitch: float) -> None:
-        hide = neck_pitch >= LEGS_CULLED_FROM_NECK_PITCH
-        if hide == self.hidden:
-            return
-        if hide:
+        hide = self.invisible_links(neck_pitch)
+        for link in hide - self.hidden:
             # Link-wide: the TinyRenderer skips a transparent link's meshes only this way.
-            for link in {link for link, _, _ in self.colours}:
-                self.client.changeVisualShape(self.body, link, rgbaColor=INVISIBLE)
-        else:
-            for link, shape, rgba in self.colours:
+            self.client.changeVisualShape(self.body, link, rgbaColor=INVISIBLE)
+        for link in self.hidden - hide:
+            for shape, rgba in self.colours[link]:
                 self.client.changeVisualShape(self.body, link, shapeIndex=shape, rgbaColor=rgba)
         self.hidden = hide
 
@@ -82,7 +123,7 @@ def serve(connection, settings: RenderSettings) -> None:
     from .lexicon import load_lexicon
     from .world import World
     world = World.create(load_lexicon(settings.lexicon_path), settings.model, physics=False)
-    culling = LegCulling(world) if settings.cull_legs else None
+    culling = MeshCulling(world) if settings.cull_hidden else None
     connection.send(READY)
     try:
         while True:

@@ -5,7 +5,10 @@ import signal
 import numpy as np
 import pytest
 
-from icub_sim.render_process import LEGS_CULLED_FROM_NECK_PITCH, RenderError, RenderProcess
+from icub_sim.render_process import (LEGS_CULLED_FROM_NECK_PITCH, MeshCulling, RenderError,
+                                     RenderProcess, outside_view)
+from icub_sim.robot import ARM_JOINTS, HEAD_LINK, NECK_JOINTS
+from icub_sim.world import World
 
 
 @pytest.fixture(scope='module')
@@ -28,10 +31,53 @@ def test_worker_frames_equal_the_physics_world_render(renderer, fresh_world):
 
 @pytest.mark.parametrize('neck', [(LEGS_CULLED_FROM_NECK_PITCH, 0.0, 0.0), (0.0, 0.35, 0.87),
                                   (0.38, -0.35, -0.87), (-0.6, 0.0, 0.0), (-0.4, 0.0, 0.87)])
-def test_leg_culling_never_changes_a_pixel(renderer, fresh_world, neck):
+def test_culling_never_changes_a_pixel_over_the_neck_range(renderer, fresh_world, neck):
     world = fresh_world
-    world.robot.reset(dict(zip(('neck_pitch', 'neck_roll', 'neck_yaw'), neck)))
+    world.robot.reset(dict(zip(NECK_JOINTS, neck)))
     np.testing.assert_array_equal(renderer.render(world.snapshot()), world.render())
+
+
+def test_culling_never_changes_a_pixel_in_random_poses(renderer, fresh_world):
+    world, robot = fresh_world, fresh_world.robot
+    world.place_tool('SAW')
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        pose = {name: rng.uniform(*robot.limits(name)) for name in ARM_JOINTS + NECK_JOINTS}
+        if trial % 2:
+            pose.update({name: 0.0 for name in NECK_JOINTS})  # the usual view of the table
+        robot.reset(pose)
+        np.testing.assert_array_equal(renderer.render(world.snapshot()), world.render(),
+                                      err_msg=f'pose {pose}')
+
+
+def test_culling_hides_what_the_eye_cannot_see_at_the_table_view(fresh_world):
+    replica = World.create(physics=False)
+    try:
+        replica.apply_snapshot(fresh_world.snapshot())
+        culling = MeshCulling(replica)
+        culling.update(0.0)
+        names = {index: name for name, index in replica.robot.links.items()}
+        hidden = {names.get(link, 'base') for link in culling.hidden}
+        assert {'head', 'l_upper_leg', 'r_lower_leg'} <= hidden
+        assert 'r_hand' not in hidden  # in view, at the table's edge
+        replica.robot.reset({'neck_pitch': -0.6})  # looking down at its own body
+        culling.update(-0.6)
+        assert 'l_upper_leg' not in {names.get(link, 'base') for link in culling.hidden}
+    finally:
+        replica.close()
+
+
+def test_outside_view(fresh_world):
+    world = fresh_world
+    eye, gaze, up = world.camera.pose(*world.robot.link_pose(HEAD_LINK))
+    k = world.camera.intrinsics
+    ahead = eye + 0.4 * gaze / np.linalg.norm(gaze)
+    assert not outside_view(np.array([ahead]), eye, gaze, up, k)
+    assert outside_view(np.array([eye - 0.3 * gaze]), eye, gaze, up, k)           # behind
+    assert outside_view(np.array([ahead + 0.5 * up, ahead + 0.6 * up]), eye, gaze, up, k)  # above
+    # A box straddling the view is not culled even if every corner is outside it.
+    side = np.cross(gaze, up)
+    assert not outside_view(np.array([ahead + side, ahead - side]), eye, gaze, up, k)
 
 
 def test_one_request_at_a_time(renderer, fresh_world):

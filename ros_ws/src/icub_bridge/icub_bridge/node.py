@@ -37,7 +37,7 @@ class ICubBridge(Node):
             arm_duration=self.declare_parameter('arm_move_time', 1.0).value,
             neck_duration=self.declare_parameter('neck_move_time', 0.75).value,
             camera_period=1.0 / self._rate('camera_rate', 15.0),
-            cull_legs=self.declare_parameter('cull_hidden_legs', True).value)
+            cull_hidden=self.declare_parameter('cull_hidden_meshes', True).value)
         control_rate = self._rate('control_rate', 100.0)
         joint_state_rate = self._rate('joint_state_rate', 100.0)
         self.camera_frame = self.declare_parameter('camera_frame_id', 'head_camera_optical').value

@@ -56,7 +56,7 @@ class BridgeConfig:
     arm_duration: float = 1.0
     neck_duration: float = 0.75
     camera_period: float = 1.0 / 15.0
-    cull_legs: bool = True
+    cull_hidden: bool = True
 
     def check(self) -> None:
         if len(self.start_arm) != len(ARM_JOINTS):
@@ -97,7 +97,7 @@ class BridgeCore:
     def create(cls, config: BridgeConfig) -> 'BridgeCore':
         config.check()
         # The worker loads its replica while this process loads the physics world.
-        renderer = RenderProcess(RenderSettings(config.model, config.lexicon_path, config.cull_legs))
+        renderer = RenderProcess(RenderSettings(config.model, config.lexicon_path, config.cull_hidden))
         renderer.start()
         try:
             world = World.create(load_lexicon(config.lexicon_path), config.model)
