@@ -49,8 +49,9 @@ class Execution:
 
 
 class LiveNetwork:
-    def __init__(self, net, lower, upper, action_words, object_words, references: dict):
+    def __init__(self, net, lower, upper, action_words, object_words, references: dict, home):
         self.net = net
+        self.home = np.asarray(home, dtype=float)
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         self.action_words = tuple(action_words)
@@ -62,8 +63,10 @@ class LiveNetwork:
         """CheckpointError if the checkpoint is missing, corrupt or from another lexicon."""
         net, _config, _lexicon, norm = checkpoint.load(checkpoint_path, seed=seed, lexicon=dataset['lexicon'])
         references = {s['action']: s['joints_rad'] for s in dataset['sequences'] if s['stage'] == 2}
+        # Every recorded action starts and ends here; the robot goes back to it after a command.
+        home = np.mean([q[0] for q in references.values()], axis=0)
         return cls(net, norm['lower'], norm['upper'], dataset['action_words'], dataset['object_words'],
-                   references)
+                   references, home)
 
     # --- Eq. 4 and 5 ----------------------------------------------------------------------
     def normalise(self, joints_rad) -> np.ndarray:

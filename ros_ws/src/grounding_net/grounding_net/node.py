@@ -129,18 +129,28 @@ class GroundingNode(Node):
             self.take_step(joints)
 
     def take_step(self, joints) -> None:
+        started = time.perf_counter()
         setpoint = self.live.advance(self.execution, joints)
+        net_step_ms = (time.perf_counter() - started) * 1e3
+        self.publish_setpoint(setpoint)
+        # How fresh the proprioception behind this set-point was: the loop's latency.
+        joint_state_age_ms = (time.monotonic() - self.arm_joints[0]) * 1e3
+        self.publish_status('executing', self.execution_text, words=self.execution.command.text,
+                            step=self.execution.step, steps=self.execution.steps,
+                            net_step_ms=round(net_step_ms, 3),
+                            joint_state_to_setpoint_ms=round(joint_state_age_ms, 3))
+
+    def publish_setpoint(self, positions) -> None:
         msg = JointState()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.name = list(ARM_JOINTS)
-        msg.position = [float(v) for v in setpoint]
+        msg.position = [float(v) for v in positions]
         self.arm_publisher.publish(msg)
-        self.publish_status('executing', self.execution_text, words=self.execution.command.text,
-                            step=self.execution.step, steps=self.execution.steps)
 
     def finish(self, joints) -> None:
         summary = self.live.finish(self.execution, joints)
         self.grasp_publisher.publish(String(data='release'))
+        self.publish_setpoint(self.live.home)  # the next command starts where the data did
         self.words_publisher.publish(String(data=summary['words_out']))
         self.publish_status('done', self.execution_text, words=self.execution.command.text, **summary)
         self.execution = None
