@@ -1,0 +1,78 @@
+"""System tests of the live graph: the paper's behaviours executed on the simulated robot."""
+import numpy as np
+import pytest
+
+from grounding_net import checkpoint as checkpoint_io
+from grounding_net.data import load_dataset
+from icub_sim.lexicon import load_lexicon
+from livegraph import LiveGraph, default_checkpoint
+from rosgraph import ROOT
+
+pytestmark = pytest.mark.graph
+LEXICON = load_lexicon()
+DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')
+FEATURES = DATASET['features']
+TRAINED = [(s['action_word'], s['object_word'], s['action']) for s in DATASET['sequences'] if s['stage'] in (2, 3)]
+
+
+@pytest.fixture(scope='module')
+def live(ros_env, ros_context, tmp_path_factory):
+    path = default_checkpoint()
+    checkpoint_io.read(path, DATASET['lexicon'])  # a clear failure here if it is stale or missing
+    graph = LiveGraph(ros_env, path, tmp_path_factory.mktemp('graph-logs'))
+    try:
+        graph.wait_until_up()
+        yield graph
+    finally:
+        graph.close()
+
+
+def expect_done(statuses):
+    assert statuses[0]['state'] == 'accepted', statuses
+    assert statuses[-1]['state'] == 'done', statuses
+    return statuses[-1]
+
+
+@pytest.mark.parametrize('action_word, object_word, action', TRAINED,
+                         ids=[f'{a}-{o}' for a, o, _ in TRAINED])
+def test_trained_command_executes_its_action(live, action_word, object_word, action):
+    live.place(object_word, FEATURES[object_word])
+    statuses = live.say(f'{action_word} {object_word}')
+    done = expect_done(statuses)
+    executing = [s for s in statuses if s['state'] == 'executing']
+    assert [s['step'] for s in executing] == list(range(1, 13))
+    assert done['nearest_action'] == action, done['dtw']
+
+
+@pytest.mark.parametrize('text, fragment', [
+    ('FLY KITE', 'unknown words FLY, KITE'),
+    ('', 'empty command'),
+    ('USE', 'got 1'),
+    ('USE KNIFE HAMMER', 'got 3'),
+])
+def test_bad_command_is_rejected_and_the_arm_stays_still(live, text, fragment):
+    live.place('KNIFE', FEATURES['KNIFE'])
+    live.still_for(0.5)  # let the arm settle from the previous command
+    statuses = live.say(text, timeout=10)
+    assert [s['state'] for s in statuses] == ['rejected']
+    assert fragment in statuses[0]['reason']
+    assert live.still_for(1.0) < 0.01
+    assert live.alive()
+
+
+def test_command_without_a_tool_in_view_is_rejected(live):
+    live.place('NONE', None)
+    statuses = live.say('USE KNIFE', timeout=10)
+    assert [s['state'] for s in statuses] == ['rejected']
+    assert 'no tool in view' in statuses[0]['reason']
+    assert live.still_for(1.0) < 0.01
+
+
+def test_command_while_busy_is_rejected_and_the_first_finishes(live):
+    live.place('KNIFE', FEATURES['KNIFE'])
+    first_since = live.send('USE KNIFE')
+    live.wait_for_state('USE KNIFE', first_since, 'executing')
+    second = live.say('CHOP KNIFE', timeout=10)
+    assert [s['state'] for s in second] == ['rejected'] and 'busy' in second[0]['reason']
+    first = live.wait_final('USE KNIFE', first_since)
+    assert first[-1]['state'] == 'done' and first[-1]['nearest_action'] == 'CHOP'

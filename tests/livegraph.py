@@ -1,0 +1,125 @@
+"""The whole graph (bridge, detector, tracker, network) as processes, and a user talking to it."""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32MultiArray, String
+
+from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
+
+ARM_JOINTS = ('r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow',
+              'r_wrist_prosup', 'r_wrist_pitch', 'r_wrist_yaw')
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STEP_PERIOD = 0.3
+NODES = ('icub_bridge', 'object_detector', 'head_tracker', 'grounding_net')
+
+
+def default_checkpoint() -> Path:
+    return Path(os.environ.get('ICUB_TEST_CHECKPOINT', ROOT / 'models' / 'default.pt'))
+
+
+class LiveGraph:
+    """Starts the four nodes; `command()` places a tool, says a command, returns its statuses."""
+
+    def __init__(self, env: dict, checkpoint: Path, log_dir: Path):
+        self.processes = [
+            NodeProcess('icub_bridge', env, ['--ros-args', '-p', f'arm_move_time:={STEP_PERIOD}'], log_dir),
+            NodeProcess('object_detector', env, [], log_dir),
+            NodeProcess('head_tracker', env, [], log_dir),
+            NodeProcess('grounding_net', env, ['--ros-args', '-p', f'checkpoint:={checkpoint}',
+                                               '-p', f'step_period:={STEP_PERIOD}'], log_dir),
+        ]
+        self.client = GraphClient('live_graph_test')
+        self.statuses = self.client.collect(String, '/grounding/status', STATUS_QOS)
+        self.words = self.client.collect(String, '/grounding/words', RELIABLE)
+        self.features = self.client.collect(Float32MultiArray, '/object_detector/features', RELIABLE)
+        self.joints = self.client.collect(JointState, '/icub/joint_states', qos_profile_sensor_data, keep=200)
+        self.setpoints = self.client.collect(JointState, '/icub/right_arm/command', RELIABLE)
+        self.say_pub = self.client.publisher(String, '/grounding/command', RELIABLE)
+        self.place_pub = self.client.publisher(String, '/sim/object', RELIABLE)
+
+    def wait_until_up(self, timeout: float = 90.0) -> None:
+        up = wait_for(lambda: set(NODES) <= set(self.client.node.get_node_names()) and self.joints, timeout)
+        if not up:
+            raise RuntimeError('graph did not come up:\n' + self.logs())
+        for publisher in (self.say_pub, self.place_pub):
+            assert self.client.wait_for_subscriber(publisher, 30)
+
+    def logs(self) -> str:
+        return '\n'.join(f'--- {p.name} (alive={p.alive()}) ---\n{p.log()[-3000:]}' for p in self.processes)
+
+    def alive(self) -> bool:
+        return all(p.alive() for p in self.processes)
+
+    def arm_position(self) -> np.ndarray:
+        msg = self.joints[-1][1]
+        index = {n: i for i, n in enumerate(msg.name)}
+        return np.array([msg.position[index[n]] for n in ARM_JOINTS])
+
+    def place(self, tool: str, features, timeout: float = 15.0) -> None:
+        """Place `tool` and wait until the detector reports exactly its features."""
+        self.place_pub.publish(String(data=tool))
+        since = time.monotonic()
+        expected = None if features is None else np.asarray(features, dtype=float)
+
+        def seen():
+            for stamp, msg in list(self.features):
+                if stamp < since + 0.3:  # frames rendered before the tool was placed
+                    continue
+                values = np.asarray(msg.data, dtype=float)
+                if (expected is None and values.size == 0) or (
+                        expected is not None and values.size == 16 and np.array_equal(values, expected)):
+                    return True
+            return False
+        if not wait_for(seen, timeout):
+            raise AssertionError(f'detector did not report {tool} within {timeout} s:\n' + self.logs())
+
+    def send(self, text: str) -> float:
+        """Publish a command; returns the time to look for its statuses from."""
+        since = time.time()
+        self.say_pub.publish(String(data=text))
+        return since
+
+    def wait_final(self, text: str, since: float, timeout: float = 30.0) -> list[dict]:
+        """The statuses of `text` since `since`, up to the final one (done or rejected)."""
+        def final():
+            mine = self.statuses_of(text, since)
+            return mine if mine and mine[-1]['state'] in ('done', 'rejected') else None
+        result = wait_for(final, timeout)
+        if not result:
+            raise AssertionError(f'no final status for {text!r}: {self.statuses_of(text, since)}\n' + self.logs())
+        return result
+
+    def wait_for_state(self, text: str, since: float, state: str, timeout: float = 10.0) -> None:
+        if not wait_for(lambda: any(s['state'] == state for s in self.statuses_of(text, since)), timeout):
+            raise AssertionError(f'{text!r} never reached {state!r}: {self.statuses_of(text, since)}')
+
+    def say(self, text: str, timeout: float = 30.0) -> list[dict]:
+        return self.wait_final(text, self.send(text), timeout)
+
+    def still_for(self, seconds: float) -> float:
+        """How far (rad, max over arm joints) the arm moves during the next `seconds`."""
+        before = self.arm_position()
+        time.sleep(seconds)
+        return float(np.abs(self.arm_position() - before).max())
+
+    def statuses_of(self, text: str, since: float) -> list[dict]:
+        out = []
+        for _stamp, msg in list(self.statuses):
+            status = json.loads(msg.data)
+            if status['command'] == text and status['stamp'] >= since:
+                out.append(status)
+        return out
+
+    def close(self) -> None:
+        self.client.close()
+        for process in self.processes:
+            process.stop()
