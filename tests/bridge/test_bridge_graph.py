@@ -32,12 +32,13 @@ class Bridge:
         self.arm = self.client.publisher(JointState, '/icub/right_arm/command', RELIABLE)
         self.head = self.client.publisher(JointState, '/icub/head/command', RELIABLE)
         self.object = self.client.publisher(String, '/sim/object', RELIABLE)
+        self.grasp = self.client.publisher(String, '/icub/right_hand/grasp', RELIABLE)
 
     def wait_up(self, timeout=60.0):
         up = wait_for(lambda: len(self.images) > 2 or not self.process.alive(), timeout)
         assert self.process.alive(), f'bridge exited:\n{self.process.log()}'
         assert up, f'no camera frames in {timeout} s:\n{self.process.log()}'
-        for pub in (self.arm, self.head, self.object):
+        for pub in (self.arm, self.head, self.object, self.grasp):
             assert self.client.wait_for_subscriber(pub), 'bridge does not subscribe to commands'
 
     def positions(self, names):
@@ -182,6 +183,36 @@ def test_a_placed_tool_appears_where_the_empty_table_was(bridge):
     bridge.object.publish(String(data='NONE'))
     cleared = bridge.settled_frame()
     assert changed_fraction(empty, cleared) < 0.002
+
+
+def test_a_grasped_tool_leaves_the_table_and_comes_back_on_release(bridge):
+    bridge.send_joints(bridge.head, {'neck_pitch': 0.0, 'neck_roll': 0.0, 'neck_yaw': 0.0})
+    bridge.send_joints(bridge.arm, HOME)
+    bridge.object.publish(String(data='SAW -0.31 0.04 0.0'))
+    on_table = bridge.settled_frame(1.5)
+    mark = bridge.log_mark()
+    bridge.grasp.publish(String(data='power'))
+    assert bridge.wait_log(mark, 'SAW in a power grip'), bridge.process.log()[-2000:]
+    in_hand = bridge.settled_frame()
+    green = lambda img: (img[..., 1] > 150) & (img[..., 0] < 100) & (img[..., 2] < 100)
+    # The saw's pixels moved: most of where it lay is table again.
+    assert (green(on_table) & ~green(in_hand)).sum() > 0.5 * green(on_table).sum()
+    mark = bridge.log_mark()
+    bridge.grasp.publish(String(data='release'))
+    assert bridge.wait_log(mark, 'released')
+    back = bridge.settled_frame()
+    assert changed_fraction(on_table, back) < 0.01
+    bridge.object.publish(String(data='NONE'))
+
+
+@pytest.mark.parametrize('text, expected', [('pinch', 'unknown grip'), ('power', 'no tool on the table')])
+def test_a_bad_grasp_is_rejected_and_changes_nothing(bridge, text, expected):
+    bridge.object.publish(String(data='NONE'))
+    time.sleep(0.3)
+    mark = bridge.log_mark()
+    bridge.grasp.publish(String(data=text))
+    assert bridge.wait_log(mark, expected), bridge.process.log()[-2000:]
+    bridge.assert_alive_and_publishing()
 
 
 BAD_JOINT_COMMANDS = [

@@ -44,7 +44,8 @@ class ICubBridge(Node):
         topics = {key: self.declare_parameter(f'{key}_topic', default).value for key, default in (
             ('joint_states', '/icub/joint_states'), ('image', '/icub/camera/image_raw'),
             ('camera_info', '/icub/camera/camera_info'), ('arm_command', '/icub/right_arm/command'),
-            ('head_command', '/icub/head/command'), ('object', '/sim/object'))}
+            ('head_command', '/icub/head/command'), ('object', '/sim/object'),
+            ('grasp', '/icub/right_hand/grasp'))}
 
         self.core = BridgeCore.create(config)
         self.intrinsics = self.core.world.camera.intrinsics
@@ -61,6 +62,8 @@ class ICubBridge(Node):
                                                                     topics['head_command']), COMMAND_QOS)
         self.create_subscription(String, topics['object'],
                                  lambda msg: self._on_object(msg, topics['object']), COMMAND_QOS)
+        self.create_subscription(String, topics['grasp'],
+                                 lambda msg: self._on_grasp(msg, topics['grasp']), COMMAND_QOS)
         self.create_timer(1.0 / control_rate, self._on_control_tick)
         self.create_timer(1.0 / joint_state_rate, self._publish_joint_state)
         if config.start_arm == tuple(home):
@@ -123,6 +126,14 @@ class ICubBridge(Node):
             self.get_logger().info('table cleared')
         else:
             self.get_logger().info(f'placed {command.tool} on the table')
+
+    def _on_grasp(self, msg, topic):
+        try:
+            outcome = self.core.grip(msg.data)
+        except CommandError as err:
+            self.get_logger().error(f'rejected {topic} {msg.data!r}: {err}; nothing changed')
+            return
+        self.get_logger().info(f'{topic}: {outcome}')
 
     def destroy_node(self):
         self.core.close()

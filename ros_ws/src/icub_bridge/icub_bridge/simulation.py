@@ -16,7 +16,8 @@ from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TIME_STEP, World
 from icub_sim.lexicon import load_lexicon, repo_root
 
-from .commands import JointCommand, ObjectCommand, parse_object_command, validate_joint_command
+from .commands import (CommandError, JointCommand, ObjectCommand, parse_object_command,
+                       validate_joint_command)
 
 # The right hand at the lexicon's home (-0.29, 0.16, 0.0) with the Table 1 orientation,
 # from damped least-squares IK on the 7 arm joints (torso at zero), started mid-range;
@@ -141,6 +142,18 @@ class BridgeCore:
         else:
             self.world.place_tool(command.tool, command.x, command.y, command.yaw)
         return command
+
+    def grip(self, text: str) -> str:
+        """Apply a grasp string: `power` or `precision` takes the tool into the hand,
+        `release` puts it back on the table. CommandError if it cannot be done now."""
+        word = text.strip().lower()
+        try:
+            if word == 'release':
+                return 'released' if self.world.release_tool() else 'nothing to release'
+            self.world.grasp_tool(word)
+        except ValueError as err:
+            raise CommandError(str(err)) from None
+        return f'{self.world.tool_name} in a {word} grip'
 
     # --- state --------------------------------------------------------------------------
     def joint_state(self):
