@@ -40,7 +40,7 @@ class Config:
     # as stage II names the word heard), "basic" (CHOP) or "both" (USE and CHOP at 1).
     abstract_word_target: str = "input"
     num_threads: int = 1
-    dtype: str = "float64"
+    dtype: str = "float32"            # float64 for exactness tests; float32 halves memory traffic
 
     def __post_init__(self):
         if self.normalisation not in ("urdf", "data"):

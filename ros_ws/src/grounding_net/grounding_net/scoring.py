@@ -22,12 +22,13 @@ def reference_targets(dataset):
 
 def run(w_in, w_out, patterns, closed_loop):
     with torch.no_grad():
-        return bptt.forward(w_in, w_out, patterns.static, patterns.joints, closed_loop)
+        return bptt.forward(w_in, w_out, patterns.static.to(w_in.dtype), patterns.joints.to(w_in.dtype), closed_loop)
 
 
 def produced_rad(rollout, patterns, lower, upper):
     """(S, N, 13, 7) rad: the recorded start row, then the 12 motor outputs de-normalised (Eq. 5)."""
-    motor = rollout.outputs[..., OUT_JOINTS].permute(1, 2, 0, 3).numpy()      # (S, N, T, 7)
+    S, N = rollout.hidden.shape[1], rollout.hidden.shape[2]
+    motor = rollout.outputs.view(S, -1, N, 49)[..., OUT_JOINTS].transpose(1, 2).double().numpy()  # (S, N, T, 7)
     start = np.broadcast_to(patterns.joints[:, 0].numpy()[None, :, None], (motor.shape[0], motor.shape[1], 1, 7))
     return denormalise(np.concatenate([start, motor], axis=2), lower, upper)
 

@@ -77,6 +77,7 @@ def seed_list(config):
 def train_all_stages(dataset, config, lower, upper, progress=None, max_epochs=None):
     """Stages I, II, III in turn, each starting from the previous stage's weights."""
     torch.set_num_threads(config.num_threads)
+    torch.set_flush_denormal(True)   # saturated logistic units make denormals, 100x slower
     dtype = getattr(torch, config.dtype)
     w_in, w_out = init_weights(seed_list(config), config.hidden, config.init_range, dtype)
     noise_gen = generator(10_000_019 + config.first_seed)
