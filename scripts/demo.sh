@@ -1,38 +1,44 @@
 #!/usr/bin/env bash
-# The demo: the simulated iCub looks at a KNIFE on its table.
-#   scripts/demo.sh [OUT.png]      (default out/demo_frame.png)
-# Sets up the venv, starts icub_bridge, places the KNIFE, moves the right hand home, saves
-# the head camera's frame as a PNG, and stops the bridge by its PID.
-# Later issues add the language part (say "USE KNIFE", watch the arm) after step 3.
+# The main job, from a fresh clone: setup, a trained model (trained here if none is shipped),
+# the four-node graph, then commands carried out live by the simulated iCub.
+#   scripts/demo.sh                       a tour: basic and abstract commands for four tools
+#   scripts/demo.sh "USE HAMMER" KNIFE    one command of yours, with the tool you choose in view
+# For each command it prints what the robot did (the nearest trained action by DTW) and saves
+# what the iCub saw and the executed joint trajectory against the trained one in out/demo/.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
-FRAME="${1:-$ROOT/out/demo_frame.png}"
+OUT="${DEMO_OUT:-$ROOT/out/demo}"
 LOG_DIR="${DEMO_LOG_DIR:-$ROOT/out/logs}"
+pairs=()
+if [[ $# -ge 1 ]]; then pairs+=("$1=${2:-}"); fi
 
 bash "$ROOT/scripts/setup.sh"
-mkdir -p "$LOG_DIR"
+CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" | tail -n 1)"
+mkdir -p "$OUT" "$LOG_DIR"
 
-# 1. The bridge: physics, camera and topics. Stopped on any exit, by its own PID.
-"$ROOT/.venv/bin/icub_bridge" >"$LOG_DIR/icub_bridge.log" 2>&1 &
-BRIDGE_PID=$!
-stop_bridge() {
+ready="$(mktemp -u)"
+GRAPH_READY_FILE="$ready" GRAPH_LOG_DIR="$LOG_DIR" \
+  bash "$ROOT/scripts/run_graph.sh" --checkpoint "$CHECKPOINT" >"$LOG_DIR/run_graph.log" 2>&1 &
+GRAPH_PID=$!
+stop_graph() {
   trap - EXIT INT TERM
-  if kill -0 "$BRIDGE_PID" 2>/dev/null; then
-    kill -INT "$BRIDGE_PID"
-    for _ in $(seq 50); do kill -0 "$BRIDGE_PID" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$BRIDGE_PID" 2>/dev/null || true
-  fi
-  wait "$BRIDGE_PID" 2>/dev/null || true
-  echo "demo: bridge stopped"
+  # TERM, not INT: a background job of a script ignores SIGINT.
+  kill -TERM "$GRAPH_PID" 2>/dev/null || true
+  wait "$GRAPH_PID" 2>/dev/null || true
+  rm -f "$ready"
+  echo "demo: graph stopped"
 }
-trap stop_bridge EXIT INT TERM
-echo "demo: started icub_bridge (pid $BRIDGE_PID, log $LOG_DIR/icub_bridge.log)"
-
-# 2-3. A KNIFE on the table, the hand at home, one frame of what the iCub sees.
-if ! "$ROOT/.venv/bin/icub_snapshot" --place KNIFE --home --out "$FRAME" --timeout 60; then
-  echo "demo: failed; the bridge said:" >&2
-  tail -n 20 "$LOG_DIR/icub_bridge.log" >&2
-  exit 1
-fi
-echo "demo: the iCub's view of the table is in $FRAME"
+trap stop_graph EXIT INT TERM
+echo "demo: starting the graph (pid $GRAPH_PID, logs in $LOG_DIR)"
+for _ in $(seq 900); do
+  [[ -f "$ready" ]] && break
+  if ! kill -0 "$GRAPH_PID" 2>/dev/null; then
+    echo "demo: the graph did not start:" >&2; tail -n 20 "$LOG_DIR/run_graph.log" >&2; exit 1
+  fi
+  sleep 0.1
+done
+[[ -f "$ready" ]] || { echo "demo: the graph is not up after 90 s" >&2; exit 1; }
+echo "demo: graph up; commands:"
+"$ROOT/.venv/bin/python" -m grounding_net.demo --out "$OUT" "${pairs[@]}"
+echo "demo: pictures in $OUT"

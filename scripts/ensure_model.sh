@@ -1,25 +1,30 @@
 #!/usr/bin/env bash
-# Make sure a trained checkpoint for the current lexicon exists at the given path:
-# builds the dataset if missing, trains the default preset if the checkpoint is missing or
-# was made for another lexicon.
+# Print the path of a trained checkpoint that fits the current lexicon (last line of output):
+# the given one, else the shipped models/default.pt, else runs/default/checkpoint.pt, trained
+# here with the default preset if none fits. Builds the dataset first if it is missing.
 #   scripts/ensure_model.sh [CHECKPOINT]
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
-CHECKPOINT="${1:-$ROOT/runs/default/checkpoint.pt}"
-[[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh
-if "$ROOT/.venv/bin/python" - "$CHECKPOINT" <<'PY'
+[[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh >&2
+fits() {
+  "$ROOT/.venv/bin/python" - "$1" <<'PY'
 import sys
 from grounding_net import checkpoint
 from grounding_net.data import load_dataset
 try:
     checkpoint.read(sys.argv[1], load_dataset('data/dataset_v1.json')['lexicon'])
 except checkpoint.CheckpointError as err:
-    print(f'ensure_model: {err}; training one', file=sys.stderr)
+    print(f'ensure_model: {err}', file=sys.stderr)
     sys.exit(1)
 PY
-then
-  echo "ensure_model: using $CHECKPOINT"
-else
-  "$ROOT/.venv/bin/grounding_train" --preset default --seeds 25 --out "$(dirname "$CHECKPOINT")"
-fi
+}
+candidates=("${1:-}" "$ROOT/models/default.pt" "$ROOT/runs/default/checkpoint.pt")
+for candidate in "${candidates[@]}"; do
+  if [[ -n "$candidate" && -f "$candidate" ]] && fits "$candidate"; then
+    echo "$candidate"; exit 0
+  fi
+done
+echo "ensure_model: training the default preset (25 seeds) into runs/default" >&2
+"$ROOT/.venv/bin/grounding_train" --preset default --seeds 25 --out "$ROOT/runs/default" >&2
+echo "$ROOT/runs/default/checkpoint.pt"

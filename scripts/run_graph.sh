@@ -7,7 +7,7 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 
-CHECKPOINT="${GROUNDING_CHECKPOINT:-$ROOT/runs/default/checkpoint.pt}"
+CHECKPOINT="${GROUNDING_CHECKPOINT:-}"
 STEP_PERIOD="${GROUNDING_STEP_PERIOD:-0.3}"
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -18,7 +18,8 @@ while [[ $# -gt 0 ]]; do
 done
 
 bash "$ROOT/scripts/setup.sh"
-bash "$ROOT/scripts/ensure_model.sh" "$CHECKPOINT"
+CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" "$CHECKPOINT" | tail -n 1)"
+echo "run_graph: model $CHECKPOINT"
 
 LOG_DIR="${GRAPH_LOG_DIR:-$ROOT/out/logs}"
 mkdir -p "$LOG_DIR"

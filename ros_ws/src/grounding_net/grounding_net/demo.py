@@ -1,0 +1,157 @@
+"""grounding_demo: drive a running graph through commands and show what the robot did.
+
+For each (command, tool): place the tool, wait until the detector sees it, save what the
+iCub sees, say the command, wait until it is done, then print the nearest trained action
+and save a picture of the executed joint trajectory against the trained one.
+    grounding_demo --out out/demo "USE KNIFE=KNIFE" "CHOP HAMMER=KNIFE"
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float32MultiArray, String
+
+from icub_sim.lexicon import repo_root
+
+from .data import load_dataset
+from .user_commands import RELIABLE, STATUS_QOS, publish_string
+from .verbal_command import CommandError, parse_command
+
+DEFAULT_TOUR = ('CHOP KNIFE=KNIFE', 'USE KNIFE=KNIFE', 'HIT HAMMER=HAMMER', 'USE HAMMER=HAMMER',
+                'SLICE SLICER=SLICER', 'MAKE SLICER=SLICER', 'SCRIBBLE PEN=PEN', 'MAKE PEN=PEN')
+
+
+class DemoClient(Node):
+    def __init__(self):
+        super().__init__('grounding_demo')
+        self.statuses: list[dict] = []
+        self.features: list[tuple[float, np.ndarray]] = []
+        self.frame = None
+        self.create_subscription(String, '/grounding/status',
+                                 lambda m: self.statuses.append(json.loads(m.data)), STATUS_QOS)
+        self.create_subscription(Float32MultiArray, '/object_detector/features',
+                                 lambda m: self.features.append((time.monotonic(), np.array(m.data))), RELIABLE)
+        self.create_subscription(Image, '/icub/camera/image_raw', self._on_image, qos_profile_sensor_data)
+
+    def _on_image(self, msg: Image) -> None:
+        self.frame = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+
+    def spin_until(self, predicate, timeout: float):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            rclpy.spin_once(self, timeout_sec=0.05)
+            value = predicate()
+            if value:
+                return value
+        return None
+
+    def place(self, tool: str, expected_features, timeout: float = 20.0) -> bool:
+        since = time.monotonic()
+        publish_string(self, '/sim/object', tool, 15.0)
+        return bool(self.spin_until(lambda: any(
+            t > since + 0.3 and np.array_equal(f, expected_features) for t, f in self.features), timeout))
+
+    def say(self, text: str, timeout: float = 60.0) -> dict | None:
+        since = time.time()
+        publish_string(self, '/grounding/command', text, 15.0)
+        final = lambda: next((s for s in self.statuses if s['command'] == text and s['stamp'] >= since
+                              and s['state'] in ('done', 'rejected')), None)
+        return self.spin_until(final, timeout)
+
+
+def plot_trajectory(path: Path, title: str, executed, target, target_name: str, joint_names) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    executed, target = np.asarray(executed), np.asarray(target)
+    fig, axes = plt.subplots(1, 7, figsize=(17, 2.8), sharex=True)
+    for j, ax in enumerate(axes):
+        ax.plot(target[:, j], 'k--', label=f'trained {target_name}')
+        ax.plot(executed[:, j], 'r-', label='executed')
+        ax.set_title(joint_names[j], fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0].set_ylabel('rad')
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def run_tour(client: DemoClient, pairs, dataset: dict, out: Path) -> int:
+    import cv2
+    trained = {s['action']: s['joints_rad'] for s in dataset['sequences'] if s['stage'] == 2}
+    failures = 0
+    for text, tool in pairs:
+        if not client.place(tool, np.asarray(dataset['features'][tool])):
+            print(f'demo: the detector did not report {tool}; is the graph running?', file=sys.stderr)
+            return 2
+        if client.frame is not None:
+            cv2.imwrite(str(out / f'view_{tool}.png'), client.frame[:, :, ::-1])
+        status = client.say(text)
+        if status is None or status['state'] != 'done':
+            reason = status['reason'] if status else 'no answer'
+            print(f'{text!r} with {tool} on the table: rejected: {reason}')
+            failures += 1
+            continue
+        expected = dataset_action(dataset, tool)
+        picture = out / f'{text.replace(" ", "_")}_with_{tool}.png'
+        plot_trajectory(picture, f'"{text}" with the {tool} in view -> {status["nearest_action"]}',
+                        status['executed_rad'], trained[expected], expected, dataset['joint_names'])
+        print(f'{text!r} with {tool} on the table -> the robot did {status["nearest_action"]} '
+              f'(DTW {status["dtw_to_nearest"]:.3f}; to {expected}, what {tool} affords: '
+              f'{status["dtw"][expected]:.3f}); words out: {status["words_out"]}; picture: {picture}')
+    return 1 if failures else 0
+
+
+def dataset_action(dataset: dict, tool: str) -> str:
+    return next(s['action'] for s in dataset['sequences'] if s['stage'] == 2 and s['tool'] == tool)
+
+
+def parse_pairs(items, dataset: dict):
+    pairs = []
+    for item in items:
+        text, _, tool = item.partition('=')
+        tool = tool.strip().upper()
+        try:
+            command = parse_command(text, dataset['action_words'], dataset['object_words'])
+        except CommandError as err:
+            raise SystemExit(f'demo: {text!r}: {err}')
+        tool = tool or command.object_word
+        if tool not in dataset['object_words']:
+            raise SystemExit(f'demo: unknown tool {tool!r}; tools: {", ".join(dataset["object_words"])}')
+        pairs.append((text, tool))
+    return pairs
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='grounding_demo', description=__doc__.splitlines()[0])
+    parser.add_argument('pairs', nargs='*', help='"COMMAND=TOOL" (default: a tour of basic and abstract commands)')
+    parser.add_argument('--out', default=str(repo_root() / 'out' / 'demo'))
+    parser.add_argument('--dataset', default=str(repo_root() / 'data' / 'dataset_v1.json'))
+    args = parser.parse_args(argv)
+    dataset = load_dataset(args.dataset)
+    pairs = parse_pairs(args.pairs or DEFAULT_TOUR, dataset)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rclpy.init()
+    client = DemoClient()
+    try:
+        return run_tour(client, pairs, dataset, out)
+    finally:
+        client.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
