@@ -64,23 +64,25 @@ class LiveGraph:
         index = {n: i for i, n in enumerate(msg.name)}
         return np.array([msg.position[index[n]] for n in ARM_JOINTS])
 
-    def place(self, tool: str, features, timeout: float = 15.0) -> None:
-        """Place `tool` and wait until the detector reports exactly its features."""
+    def place(self, tool: str, features, timeout: float = 20.0, stable_for: float = 1.0) -> None:
+        """Place `tool` and wait until the detector has reported exactly its features (or
+        nothing, for NONE) for `stable_for` seconds: the head settles on it first."""
         self.place_pub.publish(String(data=tool))
         since = time.monotonic()
         expected = None if features is None else np.asarray(features, dtype=float)
 
-        def seen():
-            for stamp, msg in list(self.features):
-                if stamp < since + 0.3:  # frames rendered before the tool was placed
-                    continue
-                values = np.asarray(msg.data, dtype=float)
-                if (expected is None and values.size == 0) or (
-                        expected is not None and values.size == 16 and np.array_equal(values, expected)):
-                    return True
-            return False
-        if not wait_for(seen, timeout):
-            raise AssertionError(f'detector did not report {tool} within {timeout} s:\n' + self.logs())
+        def matches(msg):
+            values = np.asarray(msg.data, dtype=float)
+            if expected is None:
+                return values.size == 0
+            return values.size == 16 and np.array_equal(values, expected)
+
+        def stable():
+            now = time.monotonic()
+            recent = [(t, m) for t, m in list(self.features) if t > max(since + 0.3, now - stable_for)]
+            return now - since > stable_for + 0.3 and len(recent) >= 3 and all(matches(m) for _, m in recent)
+        if not wait_for(stable, timeout):
+            raise AssertionError(f'detector did not settle on {tool} within {timeout} s:\n' + self.logs())
 
     def send(self, text: str) -> float:
         """Publish a command; returns the time to look for its statuses from."""

@@ -76,3 +76,28 @@ def test_command_while_busy_is_rejected_and_the_first_finishes(live):
     assert [s['state'] for s in second] == ['rejected'] and 'busy' in second[0]['reason']
     first = live.wait_final('USE KNIFE', first_since)
     assert first[-1]['state'] == 'done' and first[-1]['nearest_action'] == 'CHOP'
+
+
+def offline_nearest_action(path, text, tool):
+    """What the evaluation finds: the network's own closed-loop rollout, nearest by DTW."""
+    from grounding_net.live import LiveNetwork
+    from grounding_net.verbal_command import parse_command
+    live = LiveNetwork.from_files(path, DATASET)
+    command = parse_command(text, live.action_words, live.object_words)
+    execution = live.start(command, FEATURES[tool])
+    joints = live.home
+    for _ in range(execution.steps):
+        joints = live.advance(execution, joints)
+    return live.finish(execution, joints)['nearest_action']
+
+
+@pytest.mark.parametrize('text, seen', [('USE HAMMER', 'KNIFE'), ('CHOP HAMMER', 'KNIFE'), ('DRAW KNIFE', 'KNIFE')],
+                         ids=['noun-abstract', 'noun-basic', 'verb'])
+def test_incompatible_condition_live_matches_the_evaluation(live, text, seen):
+    expected = offline_nearest_action(default_checkpoint(), text, seen)
+    live.place(seen, FEATURES[seen])
+    done = expect_done(live.say(text))
+    assert done['nearest_action'] == expected, done['dtw']
+    # Either the seen object's action or the words': the paper's question is which one wins.
+    word_action = {'USE HAMMER': 'HIT', 'CHOP HAMMER': 'HIT', 'DRAW KNIFE': 'DRAW'}[text]
+    assert expected in ('CHOP', word_action)

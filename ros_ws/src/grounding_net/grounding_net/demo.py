@@ -54,11 +54,18 @@ class DemoClient(Node):
                 return value
         return None
 
-    def place(self, tool: str, expected_features, timeout: float = 20.0) -> bool:
+    def place(self, tool: str, expected_features, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
+        """Place the tool; True once the detector has reported its features for `stable_for`
+        seconds (the head turns to the tool first, and the network latches what it sees)."""
         since = time.monotonic()
         publish_string(self, '/sim/object', tool, 15.0)
-        return bool(self.spin_until(lambda: any(
-            t > since + 0.3 and np.array_equal(f, expected_features) for t, f in self.features), timeout))
+
+        def stable():
+            now = time.monotonic()
+            recent = [f for t, f in self.features if t > max(since + 0.3, now - stable_for)]
+            return (now - since > stable_for + 0.3 and len(recent) >= 3
+                    and all(np.array_equal(f, expected_features) for f in recent))
+        return bool(self.spin_until(stable, timeout))
 
     def say(self, text: str, timeout: float = 60.0) -> dict | None:
         since = time.time()

@@ -11,13 +11,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import torch
-
 from . import checkpoint, dtw
 from .data import OUT_SLICES, STEPS
 from .verbal_command import VerbalCommand
 
 GRIP_FOR_SIZE = {True: 'power', False: 'precision'}  # paper Sect. 4.2.2: big tools, power grasp
+
+
+def _logistic(x):
+    return 1.0 / (1.0 + np.exp(-x))
 
 
 def one_hot(words, word: str | None) -> np.ndarray:
@@ -51,6 +53,10 @@ class Execution:
 class LiveNetwork:
     def __init__(self, net, lower, upper, action_words, object_words, references: dict, home):
         self.net = net
+        # The same weights as numpy arrays: a live step is two small products, and torch's
+        # per-call overhead would be most of its time.
+        self.w_in = net.w_in.detach().numpy().astype(float)     # input layer, bias row last
+        self.w_out = net.w_out.detach().numpy().astype(float)   # hidden to output, bias row last
         self.home = np.asarray(home, dtype=float)
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
@@ -82,11 +88,11 @@ class LiveNetwork:
     def advance(self, execution: Execution, measured_rad) -> np.ndarray:
         """Record the measured joints, run one network step, return the next set-point (rad)."""
         execution.measured.append(np.asarray(measured_rad, dtype=float).copy())
-        outputs, _hidden = self.net.step(
+        inputs = np.concatenate([
             one_hot(self.action_words, execution.command.action_word), self.normalise(measured_rad),
             one_hot(self.object_words, execution.command.object_word), execution.features,
-            execution.state)
-        outputs = outputs.numpy() if isinstance(outputs, torch.Tensor) else np.asarray(outputs)
+            execution.state, [1.0]])
+        outputs = _logistic(_logistic(inputs @ self.w_in) @ self.w_out[:-1] + self.w_out[-1])
         motor = outputs[OUT_SLICES['joints']]
         execution.state = motor.copy()
         execution.outputs.append(outputs)

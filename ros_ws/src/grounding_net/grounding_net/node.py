@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 import rclpy
+import rclpy.time
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -54,6 +55,7 @@ class GroundingNode(Node):
         self.live: LiveNetwork | None = None
         self.execution: Execution | None = None
         self.execution_text = ''
+        self.arm_joints_stamp_ns = 0
         self.features: tuple[float, np.ndarray | None] = (0.0, None)
         self.arm_joints: tuple[float, np.ndarray | None] = (0.0, None)
 
@@ -79,6 +81,7 @@ class GroundingNode(Node):
         index = {name: i for i, name in enumerate(msg.name)}
         if all(name in index for name in ARM_JOINTS) and len(msg.position) == len(msg.name):
             self.arm_joints = (time.monotonic(), np.array([msg.position[index[n]] for n in ARM_JOINTS]))
+            self.arm_joints_stamp_ns = rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds
 
     def on_features(self, msg: Float32MultiArray) -> None:
         values = np.asarray(msg.data, dtype=float)
@@ -133,8 +136,9 @@ class GroundingNode(Node):
         setpoint = self.live.advance(self.execution, joints)
         net_step_ms = (time.perf_counter() - started) * 1e3
         self.publish_setpoint(setpoint)
-        # How fresh the proprioception behind this set-point was: the loop's latency.
-        joint_state_age_ms = (time.monotonic() - self.arm_joints[0]) * 1e3
+        # From the bridge stamping the joint state to this set-point going out (same clock:
+        # one machine), transport included: the loop's latency.
+        joint_state_age_ms = (self.get_clock().now().nanoseconds - self.arm_joints_stamp_ns) * 1e-6
         self.publish_status('executing', self.execution_text, words=self.execution.command.text,
                             step=self.execution.step, steps=self.execution.steps,
                             net_step_ms=round(net_step_ms, 3),

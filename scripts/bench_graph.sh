@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Latency of the live graph, one JSON line: command -> first arm set-point, network step time,
+# joint state -> set-point. Starts its own graph (run_graph.sh) and stops it by PID.
+#   scripts/bench_graph.sh [--repeats N]
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+cd "$ROOT"
+LOG_DIR="${BENCH_LOG_DIR:-$ROOT/out/logs-bench}"
+mkdir -p "$LOG_DIR"
+bash "$ROOT/scripts/setup.sh" >&2
+ready="$(mktemp -u)"
+GRAPH_READY_FILE="$ready" GRAPH_LOG_DIR="$LOG_DIR" bash "$ROOT/scripts/run_graph.sh" >"$LOG_DIR/run_graph.log" 2>&1 &
+GRAPH_PID=$!
+stop_graph() { trap - EXIT INT TERM; kill -TERM "$GRAPH_PID" 2>/dev/null || true; wait "$GRAPH_PID" 2>/dev/null || true; rm -f "$ready"; }
+trap stop_graph EXIT INT TERM
+for _ in $(seq 900); do
+  [[ -f "$ready" ]] && break
+  kill -0 "$GRAPH_PID" 2>/dev/null || { tail -n 20 "$LOG_DIR/run_graph.log" >&2; exit 1; }
+  sleep 0.1
+done
+"$ROOT/.venv/bin/python" -m grounding_net.graph_bench "$@"
