@@ -19,8 +19,14 @@ class Config:
     max_epochs: int = 10_000           # per stage (paper)
     mse_threshold: float = 0.001       # stop when MSE over the trained outputs <= this (paper)
     motor_mse_threshold: float | None = None  # and, if set, the motor outputs' MSE <= this
-    learning_rate: float = 0.5
+    # Weight update from the batch gradient: "momentum" (classic BP, v = m v - lr g) or
+    # "adam" (per-weight step sizes; adam_betas used, momentum ignored).
+    optimizer: str = "momentum"
+    learning_rate: float = 0.05
     momentum: float = 0.9
+    adam_betas: tuple = (0.9, 0.999)
+    # Gradient weight of the 7 motor outputs against the 42 word/feature outputs (1 = plain MSE).
+    motor_loss_weight: float = 1.0
     # Joint normalisation (Eq. 4): "urdf" = the dataset's limits; "data" = per-joint
     # min/max over the data set widened by norm_margin of the range on each side.
     normalisation: str = "urdf"
@@ -47,6 +53,8 @@ class Config:
             raise ValueError(f"normalisation must be 'urdf' or 'data', not {self.normalisation!r}")
         if self.abstract_word_target not in ("input", "basic", "both"):
             raise ValueError(f"abstract_word_target must be input/basic/both, not {self.abstract_word_target!r}")
+        if self.optimizer not in ("momentum", "adam"):
+            raise ValueError(f"optimizer must be 'momentum' or 'adam', not {self.optimizer!r}")
         if self.dtype not in ("float64", "float32"):
             raise ValueError(f"dtype must be float64 or float32, not {self.dtype!r}")
         for groups in self.trained_outputs:
@@ -69,18 +77,22 @@ class Config:
         for key in ("stage_sets", "trained_outputs"):   # JSON turns tuples into lists
             if key in d:
                 d[key] = tuple(tuple(x) for x in d[key])
+        if "adam_betas" in d:
+            d["adam_betas"] = tuple(d["adam_betas"])
         return cls(**d)
 
 
 # The paper as written: URDF normalisation, teacher-forced proprioception, stop on the MSE
 # over every trained output.
 PAPER = Config(preset="paper", normalisation="urdf", closed_loop_training=False,
-               proprio_noise=0.0, motor_mse_threshold=None)
+               proprio_noise=0.0, motor_mse_threshold=None, optimizer="momentum",
+               learning_rate=0.05, momentum=0.9, motor_loss_weight=1.0)
 
 # Reaches the closed-loop accuracy targets; each difference from PAPER is argued in
 # docs/network.md.
 DEFAULT = Config(preset="default", normalisation="data", closed_loop_training=True,
-                 proprio_noise=0.0, motor_mse_threshold=0.0005)
+                 proprio_noise=0.0, motor_mse_threshold=0.0005, optimizer="adam",
+                 learning_rate=0.01, motor_loss_weight=4.0)
 
 PRESETS = {"paper": PAPER, "default": DEFAULT}
 

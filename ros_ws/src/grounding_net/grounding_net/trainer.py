@@ -5,7 +5,7 @@ import numpy as np
 import torch
 
 from . import bptt
-from .data import STEPS, build_patterns, stage_sequences
+from .data import OUT_JOINTS, STEPS, build_patterns, stage_sequences
 from .seed import generator, init_weights
 
 
@@ -19,6 +19,24 @@ class StageResult:
     mse_end: np.ndarray
     motor_mse_end: np.ndarray
     curve: np.ndarray        # (K, S) MSE every `curve_every` epochs
+
+
+class Adam:
+    """Adam moments for both weight tensors; step() returns the weight change."""
+
+    def __init__(self, w_in, w_out):
+        self.m = [torch.zeros_like(w_in), torch.zeros_like(w_out)]
+        self.v = [torch.zeros_like(w_in), torch.zeros_like(w_out)]
+
+    def step(self, k, g_in, g_out, config, keep):
+        b1, b2 = config.adam_betas
+        deltas = []
+        for m, v, g in zip(self.m, self.v, (g_in, g_out)):
+            m.mul_(b1).add_(g, alpha=1 - b1)
+            v.mul_(b2).addcmul_(g, g, value=1 - b2)
+            step = config.learning_rate * (m / (1 - b1 ** k)) / ((v / (1 - b2 ** k)).sqrt_().add_(1e-8))
+            deltas.append(step.neg_().mul_(keep))
+        return deltas
 
 
 def stop_criterion(mse_all, mse_motor, config):
@@ -35,6 +53,7 @@ def train_stage(w_in, w_out, patterns, config, noise_gen=None, progress=None, ma
     w_in, w_out = w_in.clone(), w_out.clone()
     S, N, dtype = w_in.shape[0], patterns.static.shape[0], w_in.dtype
     v_in, v_out = torch.zeros_like(w_in), torch.zeros_like(w_out)
+    adam = Adam(w_in, w_out)
     targets, mask = bptt.targets_over_time(patterns), bptt.mask_over_time(patterns)
     active = torch.ones(S, dtype=torch.bool)
     epochs = np.full(S, max_epochs)
@@ -58,10 +77,15 @@ def train_stage(w_in, w_out, patterns, config, noise_gen=None, progress=None, ma
             active &= ~newly
         if epoch == max_epochs or not active.any():
             break
+        if config.motor_loss_weight != 1.0:
+            diff[..., OUT_JOINTS] *= config.motor_loss_weight
         g_in, g_out = bptt.backward(w_in, w_out, patterns.static, rollout, diff)
         keep = active.to(dtype)[:, None, None]      # frozen seeds stop moving
-        v_in.mul_(config.momentum).sub_(config.learning_rate * g_in).mul_(keep)
-        v_out.mul_(config.momentum).sub_(config.learning_rate * g_out).mul_(keep)
+        if config.optimizer == "momentum":
+            v_in.mul_(config.momentum).sub_(config.learning_rate * g_in).mul_(keep)
+            v_out.mul_(config.momentum).sub_(config.learning_rate * g_out).mul_(keep)
+        else:
+            v_in, v_out = adam.step(epoch + 1, g_in, g_out, config, keep)
         w_in += v_in
         w_out += v_out
         if progress is not None:

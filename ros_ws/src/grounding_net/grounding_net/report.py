@@ -1,0 +1,85 @@
+"""Turn evaluation numbers into report.md, with the paper's claims beside ours."""
+
+
+def pct(x):
+    return f"{100 * x:.1f}%"
+
+
+def ci(d):
+    return f"{pct(d['mean'])} [{pct(d['ci95'][0])}, {pct(d['ci95'][1])}]"
+
+
+def write_report(run, r, path):
+    c = run.config
+    L = [f"# Grounding network evaluation: `{r['run']}`", "",
+         f"Preset **{r['preset']}**, {r['seeds']} seeds, data `{r['data']}`"
+         + (" (**synthetic** stand-in data)" if r["synthetic_data"] else "") + f", best seed {r['best_seed']}.", "",
+         f"Config: normalisation `{c.normalisation}`, optimizer `{c.optimizer}` (lr {c.learning_rate}, momentum {c.momentum}), "
+         f"closed-loop training `{c.closed_loop_training}`, proprioceptive noise {c.proprio_noise}, "
+         f"stop at MSE <= {c.mse_threshold}" + (f" and motor MSE <= {c.motor_mse_threshold}" if c.motor_mse_threshold else "")
+         + f" or {c.max_epochs} epochs, stage sets {c.stage_sets}, USE/MAKE word target `{c.abstract_word_target}`.", "",
+         f"DTW: {r['dtw']}. \"Nearest-target accuracy\": the command's produced trajectory is nearest by DTW to its "
+         "own action's recorded trajectory both among the 6 of its class and among all 12.", "",
+         "## Convergence (Algorithm 5.1)", "", "| stage | seeds converged | epochs median [min, max] | MSE end (median) | motor MSE end |",
+         "|---|---|---|---|---|"]
+    for s, v in r["convergence"].items():
+        L.append(f"| {s} | {v['seeds_converged']}/{v['seeds']} | {v['epochs_median']:.0f} [{v['epochs_min']}, {v['epochs_max']}] "
+                 f"| {v['mse_end_median']:.2e} | {v['motor_mse_end_median']:.2e} |")
+    L += ["", f"![convergence]({r['convergence_figure']})", "", "## Sensorimotor mapping (Figs. 4 and 7)", "",
+          "| after | loop | among class | among all 12 | both | commands failing in some seed |", "|---|---|---|---|---|---|"]
+    for stage in ("after_II", "after_III"):
+        for mode in ("open_loop", "closed_loop"):
+            a = r["accuracy"][stage][mode]
+            L.append(f"| {stage[6:]} | {mode.replace('_', '-')} | {pct(a['among_class'])} | {pct(a['among_all'])} | "
+                     f"{pct(a['both'])} | {', '.join(a['failures']) or '-'} |")
+    a2, a3 = r["accuracy"]["after_II"]["closed_loop"], r["accuracy"]["after_III"]["closed_loop"]
+    L += ["", f"After stage II, 12 commands (\"CHOP KNIFE\"...); after stage III, 24 (stage II's and \"USE KNIFE\"...). "
+          f"Stage II commands alone after stage III: {pct(r['accuracy']['after_III']['stage_II_commands_after_III'])} (among all 12).",
+          "", "Per-seed closed-loop accuracy (both criteria):", "",
+          "| seed | after II | after III |", "|---|---|---|"]
+    for s, x2, x3 in zip(run.seeds, a2["per_seed_both"], a3["per_seed_both"]):
+        L.append(f"| {s}{' (best)' if s == r['best_seed'] else ''} | {pct(x2)} | {pct(x3)} |")
+    f4, f7 = r["fig4"], r["fig7"]
+    L += ["", f"Gray-maps (mean over seeds; the darkest cell of a row is its nearest target, marked red): "
+          f"after II the diagonal is the row minimum for {f4['iterative']['diagonal_is_row_min_of_mean']}/6 iterative and "
+          f"{f4['non_iterative']['diagonal_is_row_min_of_mean']}/6 non-iterative commands "
+          "(paper Fig. 4: 5/6 iterative, PAINT nearest CUT, and 6/6 non-iterative); after III "
+          f"{f7['iterative']['diagonal_is_row_min_of_mean']}/6 and {f7['non_iterative']['diagonal_is_row_min_of_mean']}/6 "
+          "(paper Fig. 7: 6/6 and 6/6).", "",
+          f"![Fig. 4]({f4['figure']})", "", f"![Fig. 7]({f7['figure']})", "",
+          "## Word outputs", "", "| after | action word | object word | action word, last step | object word, last step |",
+          "|---|---|---|---|---|"]
+    for stage in ("after_II", "after_III"):
+        w = r["accuracy"][stage]["closed_loop"]["words"]
+        L.append(f"| {stage[6:]} | {pct(w['action_word'])} | {pct(w['object_word'])} | {pct(w['action_word_last_step'])} | {pct(w['object_word_last_step'])} |")
+    L += ["", "Share of (seed, command, time step) whose arg-max word output is the target word, closed loop.", "",
+          "## Incompatible conditions (Figs. 5, 6, 8)", "",
+          "Every action-object pair: 132 trials per seed and test; a trial follows the seen object when its produced "
+          "trajectory is nearest (DTW, among all 12) to the seen tool's action, the word when nearest to the word's action. "
+          "Mean over seeds with a 95% t-interval.", "",
+          "| test | follows seen object | follows word | neither | hidden T0 / T5 / T11 nearest the seen object's command |",
+          "|---|---|---|---|---|"]
+    names = {"noun_after_II": "noun, after II (\"CHOP HAMMER\" seeing KNIFE)", "verb_after_II": "verb, after II (\"DRAW KNIFE\" seeing KNIFE)",
+             "noun_after_III": "noun, after III (\"USE HAMMER\" seeing KNIFE)"}
+    for k, v in r["incompatible"].items():
+        h = v["hidden_nearest_is_seen_object_command"]
+        L.append(f"| {names[k]} | {ci(v['follows_seen_object'])} | {ci(v['follows_word'])} | {ci(v['neither'])} | "
+                 f"{pct(h['T0']['mean'])} / {pct(h['T5']['mean'])} / {pct(h['T11']['mean'])} |")
+    L += ["", "The paper reports (Sects. 6.3.2, 6.4.2) that in both tests the incompatible command's hidden activations cluster "
+          "with the seen object's compatible command: the perceptual input dominates the linguistic one.", ""]
+    for key, title in (("fig5", "Fig. 5: incompatible noun after II"), ("fig6", "Fig. 6: incompatible verb after II"),
+                       ("fig8", "Fig. 8: incompatible noun after III")):
+        f = r[key]
+        cc = ", ".join(f"{t} {v:.2f}" for t, v in f["cophenetic_correlation"].items())
+        L += [f"**{title}** (best seed, {f['linkage']} linkage, Euclidean; cophenetic correlation {cc})", "",
+              f"![{key}]({f['figure']})", ""]
+    p = r["fig9"]
+    L += ["## Hidden representations, stage II vs III (Fig. 9)", "",
+          f"First three principal components explain {', '.join(pct(x) for x in p['explained_variance_3pc'])} "
+          f"({pct(p['explained_variance_3pc_total'])} together) of the best seed's hidden activations after stage III. "
+          f"Mean Euclidean distance between the hidden trajectories of a basic command and its abstract counterpart "
+          f"(\"CHOP KNIFE\" vs \"USE KNIFE\"), all seeds: {p['mean_distance_II_vs_III_same_action']:.3f}; between different actions' "
+          f"commands: {p['mean_distance_between_different_actions']:.3f} (median per-seed ratio "
+          f"{p['ratio_same_over_different_per_seed_median']:.2f}). The paper: II and III activations of the same class almost fully overlap.", "",
+          f"![Fig. 9]({p['figure']})", ""]
+    path.write_text("\n".join(L))
