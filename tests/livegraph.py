@@ -7,17 +7,14 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
+from grounding_net.user_commands import RELIABLE, STATUS_QOS
+from icub_sim.robot import ARM_JOINTS
 from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 
-ARM_JOINTS = ('r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow',
-              'r_wrist_prosup', 'r_wrist_pitch', 'r_wrist_yaw')
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 STEP_PERIOD = 0.3
 NODES = ('icub_bridge', 'object_detector', 'head_tracker', 'grounding_net')
 

@@ -1,5 +1,4 @@
 """System tests of the live graph: the paper's behaviours executed on the simulated robot."""
-import numpy as np
 import pytest
 
 from grounding_net import checkpoint as checkpoint_io

@@ -1,7 +1,6 @@
 """scripts/demo.sh end to end: setup, model, graph, one command, what the robot did, pictures."""
 import subprocess
 
-import numpy as np
 import pytest
 
 from rosgraph import ROOT

@@ -1,7 +1,6 @@
 """The live stepping core against the trained network's own rollout."""
 import numpy as np
 import pytest
-import torch
 
 from grounding_net.data import load_dataset
 from grounding_net.live import LiveNetwork

@@ -18,22 +18,19 @@ import rclpy
 import rclpy.time
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
 from icub_sim.lexicon import repo_root
+from icub_sim.robot import ARM_JOINTS
 
 from .checkpoint import CheckpointError
 from .data import DatasetError, load_dataset
 from .live import Execution, LiveNetwork
+from .user_commands import RELIABLE, STATUS_QOS
 from .verbal_command import CommandError, parse_command
 
-ARM_JOINTS = ('r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow',
-              'r_wrist_prosup', 'r_wrist_pitch', 'r_wrist_yaw')
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FEATURE_COUNT = 16
 
 

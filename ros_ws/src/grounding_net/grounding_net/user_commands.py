@@ -7,6 +7,7 @@ void) and printing /grounding/status until the command is done or rejected.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
@@ -20,6 +21,18 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FINAL_STATES = ('done', 'rejected')
+
+
+@contextlib.contextmanager
+def client_node(name: str):
+    """A short-lived rclpy node for a command-line client, shut down however it ends."""
+    rclpy.init()
+    node = Node(name)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def wait_for_subscriber(node: Node, publisher, timeout: float) -> bool:
@@ -69,28 +82,24 @@ def say(argv=None) -> int:
     parser.add_argument('--timeout', type=float, default=60.0, help='seconds to wait for done')
     parser.add_argument('--no-wait', action='store_true', help='publish and return')
     args = parser.parse_args(argv)
-    rclpy.init()
-    node = Node('say')
-    try:
-        since = time.time()
-        if not args.no_wait:
-            # Subscribe before publishing so the "accepted" status cannot be missed.
-            node.create_subscription(String, args.status_topic, lambda _: None, STATUS_QOS)
-        publish_string(node, args.topic, args.command, timeout=15.0)
+    with client_node('say') as node:
+        try:
+            since = time.time()
+            if not args.no_wait:
+                # Subscribe before publishing so the "accepted" status cannot be missed.
+                node.create_subscription(String, args.status_topic, lambda _: None, STATUS_QOS)
+            publish_string(node, args.topic, args.command, timeout=15.0)
+        except TimeoutError as err:
+            print(err, file=sys.stderr)
+            return 2
         if args.no_wait:
             time.sleep(0.2)  # let the reliable writer deliver before the process exits
             return 0
         final = follow_status(node, args.status_topic, args.command, since, args.timeout)
-        if final is None:
-            print(f'no final status for {args.command!r} within {args.timeout:.0f} s', file=sys.stderr)
-            return 2
-        return 0 if final['state'] == 'done' else 1
-    except TimeoutError as err:
-        print(err, file=sys.stderr)
+    if final is None:
+        print(f'no final status for {args.command!r} within {args.timeout:.0f} s', file=sys.stderr)
         return 2
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return 0 if final['state'] == 'done' else 1
 
 
 def place(argv=None) -> int:
@@ -101,18 +110,14 @@ def place(argv=None) -> int:
     args = parser.parse_args(argv)
     if len(args.pose) not in (0, 2, 3):
         parser.error('give no pose, "x y" or "x y yaw"')
-    rclpy.init()
-    node = Node('place')
-    try:
-        publish_string(node, args.topic, ' '.join([args.tool] + [repr(v) for v in args.pose]), 15.0)
-        time.sleep(0.2)
-        return 0
-    except TimeoutError as err:
-        print(err, file=sys.stderr)
-        return 2
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with client_node('place') as node:
+        try:
+            publish_string(node, args.topic, ' '.join([args.tool] + [repr(v) for v in args.pose]), 15.0)
+        except TimeoutError as err:
+            print(err, file=sys.stderr)
+            return 2
+        time.sleep(0.2)  # let the reliable writer deliver before the process exits
+    return 0
 
 
 def wait_graph(argv=None) -> int:
@@ -121,21 +126,16 @@ def wait_graph(argv=None) -> int:
     parser.add_argument('nodes', nargs='+')
     parser.add_argument('--timeout', type=float, default=60.0)
     args = parser.parse_args(argv)
-    rclpy.init()
-    node = Node('wait_graph')
-    try:
+    with client_node('wait_graph') as node:
         deadline = time.monotonic() + args.timeout
         missing = set(args.nodes)
         while missing and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.2)
             missing = set(args.nodes) - set(node.get_node_names())
-        if missing:
-            print(f'not up after {args.timeout:.0f} s: {", ".join(sorted(missing))}', file=sys.stderr)
-            return 1
-        return 0
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    if missing:
+        print(f'not up after {args.timeout:.0f} s: {", ".join(sorted(missing))}', file=sys.stderr)
+        return 1
+    return 0
 
 
 def main(argv=None) -> int:
