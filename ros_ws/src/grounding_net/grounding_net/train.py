@@ -40,7 +40,7 @@ def train_run(config, out, max_epochs=None, show_progress=True):
     dataset = load_dataset(config.data_path)
     lower, upper = normalisation_limits(dataset, config)
     total = 3 * (config.max_epochs if max_epochs is None else max_epochs)
-    bar = tqdm(total=total, unit="ep", disable=not show_progress, desc="training")
+    bar = tqdm(total=total, unit="ep", disable=not show_progress, desc="training", mininterval=1.0)
     state = {"stage": 1, "done": 0}
 
     def progress(stage, n, active):
@@ -50,7 +50,7 @@ def train_run(config, out, max_epochs=None, show_progress=True):
         state["done"] += n
         if state["done"] % 50 == 0:
             bar.update(50)
-            bar.set_postfix(stage=stage, active_seeds=active)
+            bar.set_postfix(stage=stage, active_seeds=active, refresh=False)
 
     t0 = time.perf_counter()
     results = train_all_stages(dataset, config, lower, upper, progress, max_epochs)

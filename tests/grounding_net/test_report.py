@@ -1,0 +1,40 @@
+"""grounding_evaluate on a tiny run, and the quick reproduce script CI runs."""
+import json
+import os
+import subprocess
+from pathlib import Path
+
+from grounding_net.evaluate import evaluate
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_report_on_tiny_run(tiny_run):
+    out, _ = tiny_run
+    r = evaluate(out)
+    report = (out / "report.md").read_text()
+    for heading in ("Convergence", "Sensorimotor mapping", "Word outputs", "Incompatible conditions", "Fig. 9"):
+        assert heading in report
+    for fig in ("fig4_dtw_after_II.png", "fig5_noun_after_II.png", "fig6_verb_after_II.png", "fig7_dtw_after_III.png",
+                "fig8_noun_after_III.png", "fig9_pca_II_vs_III.png", "convergence.png"):
+        assert (out / fig).stat().st_size > 5000, fig
+    ev = json.loads((out / "evaluation.json").read_text())
+    assert ev["incompatible"]["noun_after_II"]["trials_per_seed"] == 132
+    assert len(ev["accuracy"]["after_III"]["closed_loop"]["per_seed_both"]) == 3
+    assert ev["fig5"]["linkage"] == "average" and len(ev["fig5"]["observations"]) == 7
+    assert 0 < ev["fig9"]["explained_variance_3pc_total"] <= 1
+    gray = ev["fig4"]["iterative"]
+    assert len(gray["mean"]) == 6 and len(gray["mean"][0]) == 6
+    # The trained tiny run already gets most commands right closed loop.
+    assert r["accuracy"]["after_III"]["closed_loop"]["among_all"] > 0.5
+
+
+def test_quick_reproduce(tmp_path):
+    env = dict(os.environ)
+    r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--quick", "--out", str(tmp_path)],
+                       capture_output=True, text=True, env=env, timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(m) == {"default", "paper"} and m["default"]["seeds"] == 3
+    assert (tmp_path / "report.md").read_text().startswith("# Results")
+    assert (tmp_path / "default" / "fig7_dtw_after_III.png").is_file()
