@@ -181,7 +181,7 @@ def dendrograms(run, stage, test, path):
         z = hierarchy.linkage(h, method=LINKAGE, metric="euclidean")
         coph[f"T{t}"] = float(hierarchy.cophenet(z, pdist(h))[0])
         hierarchy.dendrogram(z, labels=labels, ax=ax, orientation="right", color_threshold=0)
-        ax.set_title(f"hidden units T = {t} (cophenetic r = {coph[f'T{t}']:.2f})")
+        ax.set_title(f"hidden units T = {t}\ncophenetic r = {coph[f'T{t}']:.2f}")
         ax.set_xlabel("Euclidean distance")
     fig.suptitle(f"{test} incompatible condition, after stage {'II' if stage == 2 else 'III'}, seed {run.best}, "
                  f"{LINKAGE} linkage")
