@@ -96,7 +96,6 @@ def test_incompatible_condition_live_matches_the_evaluation(live, text, seen):
     expected = offline_nearest_action(default_checkpoint(), text, seen)
     live.place(seen, FEATURES[seen])
     done = expect_done(live.say(text))
+    # The network's answer to the conflict is its own (the evaluation reports, over seeds,
+    # how often it follows the seen object, the words, or neither); live it must be the same.
     assert done['nearest_action'] == expected, done['dtw']
-    # Either the seen object's action or the words': the paper's question is which one wins.
-    word_action = {'USE HAMMER': 'HIT', 'CHOP HAMMER': 'HIT', 'DRAW KNIFE': 'DRAW'}[text]
-    assert expected in ('CHOP', word_action)
