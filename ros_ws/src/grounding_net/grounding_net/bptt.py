@@ -44,8 +44,12 @@ def forward(W_in, W_out, static, joint_rows, closed_loop, noise=None):
         fixed_joints[:] = rows[:, None]
     if noise is not None:
         fixed_joints += noise
-    # Everything that does not depend on the fed-back motor output, for all steps at once.
-    base = torch.matmul(static, W_in) + torch.matmul(fixed_joints, w_joint)   # (T, S, N, H)
+    # Everything that does not depend on the fed-back motor output, before the time loop.
+    base_static = torch.matmul(static, W_in)                                  # (S, N, H)
+    if closed_loop and noise is None:       # only step 0 reads recorded joints
+        base = [base_static + torch.bmm(fixed_joints[0], w_joint)] + [base_static] * (T - 1)
+    else:
+        base = base_static + torch.matmul(fixed_joints, w_joint)              # (T, S, N, H)
     w_feedback = w_state + w_joint if closed_loop else w_state
     hidden = torch.empty(T, S, N, H, dtype=dtype)
     state = torch.empty(T + 1, S, N, 7, dtype=dtype)
