@@ -1,6 +1,5 @@
 """A run's file holds every seed's weights after every stage plus what is needed to use them:
 the config, the lexicon (and its hash) and the normalisation limits (Eq. 4/5)."""
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +39,7 @@ def read(path, lexicon=None):
         raise CheckpointError(f"checkpoint {path} does not exist")
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, EOFError, OSError, ValueError, zipfile.BadZipFile, Exception) as e:
+    except Exception as e:   # torch raises many kinds (pickle, zip, EOF, runtime) for a bad file
         raise CheckpointError(f"checkpoint {path} is corrupt or not a torch file: {type(e).__name__}: {e}") from e
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise CheckpointError(f"checkpoint {path} is not a {FORMAT} file")

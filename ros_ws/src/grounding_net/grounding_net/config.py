@@ -2,7 +2,7 @@
 
 A checkpoint stores `asdict(config)`, so a run can always be rebuilt from its file.
 """
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields, replace
 
 # Output groups a stage can train; the order is the output layer's order.
 OUTPUT_GROUPS = ("action", "object", "joints", "features")

@@ -12,14 +12,14 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import torch  # noqa: E402
 from scipy import stats  # noqa: E402
 from scipy.cluster import hierarchy  # noqa: E402
 from scipy.spatial.distance import pdist  # noqa: E402
 
 from . import checkpoint, dtw, scoring  # noqa: E402
 from .config import Config  # noqa: E402
-from .data import OUT_SLICES, build_patterns, load_dataset, stage_sequences  # noqa: E402
+from .data import OUT_SLICES, DatasetError, build_patterns, load_dataset  # noqa: E402
+from .report import write_report  # noqa: E402
 
 LINKAGE = "average"
 CLUSTER_STEPS = (0, 5, 11)
@@ -323,7 +323,6 @@ def evaluate(run_dir, data_path=None):
     r["fig8"] = dendrograms(run, 3, "abstract_noun", run.dir / "fig8_noun_after_III.png")
     r["fig9"] = pca_figure(run, run.dir / "fig9_pca_II_vs_III.png")
     (run.dir / "evaluation.json").write_text(json.dumps(r, indent=2))
-    from .report import write_report
     write_report(run, r, run.dir / "report.md")
     return r
 
@@ -335,7 +334,7 @@ def main(argv=None):
     a = p.parse_args(argv)
     try:
         r = evaluate(a.run, a.data)
-    except checkpoint.CheckpointError as e:
+    except (checkpoint.CheckpointError, DatasetError) as e:
         raise SystemExit(f"grounding_evaluate: {e}")
     c2, c3 = r["accuracy"]["after_II"]["closed_loop"], r["accuracy"]["after_III"]["closed_loop"]
     print(f"closed-loop nearest-target accuracy: after II {c2['both']:.3f}, after III {c3['both']:.3f}")

@@ -13,7 +13,7 @@ from tqdm import tqdm
 
 from . import checkpoint, scoring
 from .config import PRESETS, get_preset
-from .data import build_patterns, load_dataset, normalisation_limits, stage_sequences
+from .data import DatasetError, build_patterns, load_dataset, normalisation_limits, stage_sequences
 from .trainer import seed_list, train_all_stages
 
 
@@ -101,7 +101,10 @@ def main(argv=None):
     a = p.parse_args(argv)
     config = get_preset(a.preset, seeds=a.seeds, first_seed=a.first_seed, data_path=a.data,
                         max_epochs=a.max_epochs, num_threads=a.threads)
-    m = train_run(config, a.out, show_progress=not a.quiet)
+    try:
+        m = train_run(config, a.out, show_progress=not a.quiet)
+    except DatasetError as e:
+        raise SystemExit(f"grounding_train: {e}")
     for s, v in m["stages"].items():
         print(f"stage {s}: {v['seeds_converged']}/{v['seeds']} converged, epochs median {v['epochs_median']:.0f} "
               f"[{v['epochs_min']}, {v['epochs_max']}], MSE {v['mse_end_median']:.2e}")
