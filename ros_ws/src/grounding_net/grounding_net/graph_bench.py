@@ -46,6 +46,9 @@ def main(argv=None) -> int:
             print(f'grounding_bench: the detector did not report {args.tool}', file=sys.stderr)
             return 2
         first_setpoint_ms, net_ms, loop_ms = [], [], []
+        # One unmeasured command first: DDS matching and first-call costs are start-up, not latency.
+        client.say(args.command)
+        client.spin_until(lambda: False, 1.0)
         for _ in range(args.repeats):
             sent = time.monotonic()
             status = client.say(args.command)
