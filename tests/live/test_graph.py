@@ -38,6 +38,7 @@ def test_trained_command_executes_its_action(live, action_word, object_word, act
     live.place(object_word, FEATURES[object_word])
     statuses = live.say(f'{action_word} {object_word}')
     done = expect_done(statuses)
+    assert statuses[0]['grip'] == ('power' if LEXICON.tool(object_word).is_big else 'precision')
     executing = [s for s in statuses if s['state'] == 'executing']
     assert [s['step'] for s in executing] == list(range(1, 13))
     assert done['nearest_action'] == action, done['dtw']
