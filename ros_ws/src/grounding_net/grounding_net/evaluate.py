@@ -183,8 +183,9 @@ def dendrograms(run, stage, test, path):
         hierarchy.dendrogram(z, labels=labels, ax=ax, orientation="right", color_threshold=0)
         ax.set_title(f"hidden units T = {t}\ncophenetic r = {coph[f'T{t}']:.2f}")
         ax.set_xlabel("Euclidean distance")
-    fig.suptitle(f"{test} incompatible condition, after stage {'II' if stage == 2 else 'III'}, seed {run.best}, "
-                 f"{LINKAGE} linkage")
+    what = {"noun": "incompatible noun", "verb": "incompatible verb", "abstract_noun": "incompatible noun (abstract word)"}
+    fig.suptitle(f"{what[test]} condition, after stage {'II' if stage == 2 else 'III'}, seed {run.best}, "
+                 f"{LINKAGE} linkage, closed loop")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
