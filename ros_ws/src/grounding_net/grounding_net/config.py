@@ -91,7 +91,7 @@ PAPER = Config(preset="paper", normalisation="urdf", closed_loop_training=False,
 # Reaches the closed-loop accuracy targets; each difference from PAPER is argued in
 # docs/network.md.
 DEFAULT = Config(preset="default", normalisation="data", closed_loop_training=True,
-                 proprio_noise=0.0, motor_mse_threshold=0.0005, optimizer="adam",
+                 proprio_noise=0.0, motor_mse_threshold=0.0025, optimizer="adam",
                  learning_rate=0.01, motor_loss_weight=4.0)
 
 PRESETS = {"paper": PAPER, "default": DEFAULT}
