@@ -14,7 +14,9 @@ def write_report(run, r, path):
     L = [f"# Grounding network evaluation: `{r['run']}`", "",
          f"Preset **{r['preset']}**, {r['seeds']} seeds, data `{r['data']}`"
          + (" (**synthetic** stand-in data)" if r["synthetic_data"] else "") + f", best seed {r['best_seed']}.", "",
-         f"Config: normalisation `{c.normalisation}`, optimizer `{c.optimizer}` (lr {c.learning_rate}, momentum {c.momentum}), "
+         f"Config: normalisation `{c.normalisation}`, optimizer `{c.optimizer}` (lr {c.learning_rate}"
+         + (f", momentum {c.momentum}), " if c.optimizer == "momentum" else f", betas {c.adam_betas}), ")
+         + f"motor error weight {c.motor_loss_weight}, "
          f"closed-loop training `{c.closed_loop_training}`, proprioceptive noise {c.proprio_noise}, "
          f"stop at MSE <= {c.mse_threshold}" + (f" and motor MSE <= {c.motor_mse_threshold}" if c.motor_mse_threshold else "")
          + f" or {c.max_epochs} epochs, stage sets {c.stage_sets}, USE/MAKE word target `{c.abstract_word_target}`.", "",
