@@ -51,6 +51,8 @@ def forward(W_in, W_out, static, joint_rows, closed_loop, noise=None):
     else:
         base = base_static + torch.matmul(fixed_joints, w_joint)              # (T, S, N, H)
     w_feedback = w_state + w_joint if closed_loop else w_state
+    # baddbmm with a broadcast bias is several times slower than with a full-shaped one.
+    b_motor = b_motor.expand(S, N, 7).contiguous()
     hidden = torch.empty(T, S, N, H, dtype=dtype)
     state = torch.empty(T + 1, S, N, 7, dtype=dtype)
     state[0] = 0.5
@@ -112,9 +114,12 @@ def backward(W_in, W_out, static, rollout, diff):
     y, h = rollout.outputs, rollout.hidden
     slope = torch.addcmul(y, y, y, value=-1.0)                 # y (1 - y), logistic derivative
     dz = diff.mul_(slope)                                      # (S, T*N, 49); the 1/N comes last
-    dh_local = torch.bmm(dz, W_out[:, :H].transpose(1, 2)).view(S, T, N, H)
+    # Time-major, contiguous copies: the loop below reads one time slice per step, and
+    # strided slices make each of its small ops several times slower.
+    dh_local = torch.bmm(dz, W_out[:, :H].transpose(1, 2)).view(S, T, N, H).transpose(0, 1).contiguous()
     dz4 = dz.view(S, T, N, -1)
-    motor_slope = slope.view(S, T, N, -1)[..., OUT_JOINTS]
+    motor_slope = slope.view(S, T, N, -1)[..., OUT_JOINTS].transpose(0, 1).contiguous()
+    dz_feedback_all = torch.zeros(T, S, N, 7, dtype=dz.dtype)  # motor error fed back from t+1
     hidden_slope = h * (1.0 - h)
     w_motor_t = W_out[:, :H, OUT_JOINTS].transpose(1, 2)       # (S, 7, H)
     w_state = W_in[:, IN_STATE]
@@ -123,18 +128,21 @@ def backward(W_in, W_out, static, rollout, diff):
     grad_motor = None                                          # dE/d(motor output at t) from t+1
     for t in range(T - 1, -1, -1):
         if grad_motor is None:
-            dh = dh_local[:, t]
+            dh = dh_local[t]
         else:
-            dz_feedback = grad_motor.mul_(motor_slope[:, t])
-            dz4[:, t, :, OUT_JOINTS] += dz_feedback
-            dh = torch.baddbmm(dh_local[:, t], dz_feedback, w_motor_t)
+            dz_feedback = torch.mul(grad_motor, motor_slope[t], out=dz_feedback_all[t])
+            dh = torch.baddbmm(dh_local[t], dz_feedback, w_motor_t)
         torch.mul(dh, hidden_slope[t], out=da[t])
         if t > 0:
             grad_motor = torch.bmm(da[t], w_feedback_t)
+    dz4[..., OUT_JOINTS] += dz_feedback_all.transpose(0, 1)
     g_out = torch.empty_like(W_out)
     g_out[:, :H] = torch.bmm(rollout.hidden_by_seed.transpose(1, 2), dz)
     g_out[:, H] = dz.sum(1)
     g_in = torch.matmul(static.T, da.sum(0))                   # words, features, bias
-    g_in[:, IN_JOINTS] += torch.einsum("tsni,tsnh->sih", rollout.joints_in, da)
-    g_in[:, IN_STATE] += torch.einsum("tsni,tsnh->sih", rollout.state[:T], da)
+    # Joint and state inputs in one seed-major product (einsum's own permutes cost more).
+    fed = torch.cat([rollout.joints_in, rollout.state[:T]], dim=-1).transpose(0, 1).reshape(S, T * N, 14)
+    g_fed = torch.bmm(fed.transpose(1, 2), da.transpose(0, 1).reshape(S, T * N, H))
+    g_in[:, IN_JOINTS] += g_fed[:, :7]
+    g_in[:, IN_STATE] += g_fed[:, 7:]
     return g_in.div_(N), g_out.div_(N)
