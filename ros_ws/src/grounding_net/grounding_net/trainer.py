@@ -1,4 +1,6 @@
 """Algorithm 5.1 for S seeds at once: batch BP with momentum, per-seed stopping by masking."""
+import ctypes
+import ctypes.util
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,8 +100,25 @@ def seed_list(config):
     return list(range(config.first_seed, config.first_seed + config.seeds))
 
 
+def keep_freed_memory():
+    """Ask glibc to reuse freed blocks instead of returning them to the system.
+
+    Every epoch allocates the same few megabyte-sized tensors; above glibc's mmap threshold
+    each one is a fresh mapping whose pages fault in on first touch, which cost about a
+    third of an epoch. Elsewhere than glibc this does nothing.
+    """
+    M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library('c') or 'libc.so.6')
+        libc.mallopt(M_MMAP_THRESHOLD, 256 << 20)
+        libc.mallopt(M_TRIM_THRESHOLD, 512 << 20)
+    except (OSError, AttributeError):
+        pass
+
+
 def train_all_stages(dataset, config, lower, upper, progress=None, max_epochs=None):
     """Stages I, II, III in turn, each starting from the previous stage's weights."""
+    keep_freed_memory()
     torch.set_num_threads(config.num_threads)
     torch.set_flush_denormal(True)   # saturated logistic units make denormals, 100x slower
     dtype = getattr(torch, config.dtype)
