@@ -42,8 +42,11 @@ stop_all() {
 }
 trap stop_all INT TERM EXIT
 
-# The arm reaches each set-point within one network step.
-start_node icub_bridge --ros-args -p arm_move_time:="$STEP_PERIOD"
+# The arm reaches each set-point in two thirds of a network step and settles in the last
+# third, so the joints the next step reads are the set-point (within about 0.005 rad), as
+# the network's own output was when it was trained closed loop.
+ARM_MOVE_TIME="$(awk -v p="$STEP_PERIOD" 'BEGIN { printf "%.4f", p * 2 / 3 }')"
+start_node icub_bridge --ros-args -p arm_move_time:="$ARM_MOVE_TIME"
 start_node object_detector
 start_node head_tracker
 start_node grounding_net --ros-args -p checkpoint:="$CHECKPOINT" -p step_period:="$STEP_PERIOD"

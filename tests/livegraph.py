@@ -16,6 +16,7 @@ from icub_sim.robot import ARM_JOINTS
 from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 
 STEP_PERIOD = 0.3
+ARM_MOVE_TIME = 0.2  # as run_graph.sh: two thirds of a step, then the arm settles
 NODES = ('icub_bridge', 'object_detector', 'head_tracker', 'grounding_net')
 
 
@@ -28,7 +29,7 @@ class LiveGraph:
 
     def __init__(self, env: dict, checkpoint: Path, log_dir: Path):
         self.processes = [
-            NodeProcess('icub_bridge', env, ['--ros-args', '-p', f'arm_move_time:={STEP_PERIOD}'], log_dir),
+            NodeProcess('icub_bridge', env, ['--ros-args', '-p', f'arm_move_time:={ARM_MOVE_TIME}'], log_dir),
             NodeProcess('object_detector', env, [], log_dir),
             NodeProcess('head_tracker', env, [], log_dir),
             NodeProcess('grounding_net', env, ['--ros-args', '-p', f'checkpoint:={checkpoint}',

@@ -78,8 +78,8 @@ def test_command_while_busy_is_rejected_and_the_first_finishes(live):
     assert first[-1]['state'] == 'done' and first[-1]['nearest_action'] == 'CHOP'
 
 
-def offline_nearest_action(path, text, tool):
-    """What the evaluation finds: the network's own closed-loop rollout, nearest by DTW."""
+def offline_summary(path, text, tool):
+    """What the evaluation computes: the network's own closed-loop rollout, compared by DTW."""
     from grounding_net.live import LiveNetwork
     from grounding_net.verbal_command import parse_command
     live = LiveNetwork.from_files(path, DATASET)
@@ -88,15 +88,22 @@ def offline_nearest_action(path, text, tool):
     joints = live.home
     for _ in range(execution.steps):
         joints = live.advance(execution, joints)
-    return live.finish(execution, joints)['nearest_action']
+    return live.finish(execution, joints)
 
 
-@pytest.mark.parametrize('text, seen', [('USE HAMMER', 'KNIFE'), ('CHOP HAMMER', 'KNIFE'), ('DRAW KNIFE', 'KNIFE')],
-                         ids=['noun-abstract', 'noun-basic', 'verb'])
-def test_incompatible_condition_live_matches_the_evaluation(live, text, seen):
-    expected = offline_nearest_action(default_checkpoint(), text, seen)
+INCOMPATIBLE = [('USE HAMMER', 'KNIFE', 'HIT'), ('CHOP HAMMER', 'KNIFE', 'HIT'), ('DRAW KNIFE', 'KNIFE', 'DRAW')]
+
+
+@pytest.mark.parametrize('text, seen, word_action', INCOMPATIBLE, ids=['noun-abstract', 'noun-basic', 'verb'])
+def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, word_action):
+    """The paper's question: with words and the seen tool in conflict, which one does the
+    movement follow? Live, the answer must be the one the evaluation's closed-loop rollout
+    of the same network gives (the trajectory nearer, by DTW, to the seen tool's action or to
+    the words' action). The exact nearest of all 12 is not compared: conflicting inputs give
+    blended movements, and a blend's nearest neighbour flips with millimetres of tracking."""
+    seen_action = LEXICON.action_for_tool(seen).name
+    offline = offline_summary(default_checkpoint(), text, seen)
     live.place(seen, FEATURES[seen])
     done = expect_done(live.say(text))
-    # The network's answer to the conflict is its own (the evaluation reports, over seeds,
-    # how often it follows the seen object, the words, or neither); live it must be the same.
-    assert done['nearest_action'] == expected, done['dtw']
+    follows = lambda dtw: 'seen object' if dtw[seen_action] < dtw[word_action] else 'words'
+    assert follows(done['dtw']) == follows(offline['dtw']), (done['dtw'], offline['dtw'])
