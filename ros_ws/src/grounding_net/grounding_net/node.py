@@ -71,7 +71,7 @@ class GroundingNode(Node):
         self.create_subscription(JointState, self.topics['joint_states'], self.on_joint_states,
                                  qos_profile_sensor_data)
         self.create_subscription(Float32MultiArray, self.topics['features'], self.on_features, RELIABLE)
-        self.create_timer(self.step_period, self.on_step)
+        self.step_timer = self.create_timer(self.step_period, self.on_step)
 
     # --- inputs --------------------------------------------------------------------------
     def on_joint_states(self, msg: JointState) -> None:
@@ -103,6 +103,9 @@ class GroundingNode(Node):
                             steps=self.execution.steps)
         self.grasp_publisher.publish(String(data=self.execution.grip))
         self.take_step(joints)  # the first set-point goes out now, not a period later
+        # The next step a whole period from now: a free-running timer could tick at once,
+        # before the arm has moved towards the first set-point.
+        self.step_timer.reset()
 
     def check_ready(self):
         if self.execution is not None:

@@ -49,5 +49,19 @@ def closed_loop_accuracy(w_in, w_out, patterns, dataset, lower, upper):
     names, targets = reference_targets(dataset)
     iterative_of = {a["name"]: a["iterative"] for a in dataset["lexicon"]["actions"]}
     produced = produced_rad(run(w_in, w_out, patterns, True), patterns, lower, upper)
-    s = nearest_scores(dtw.matrix(produced, targets), patterns, names, iterative_of)
+    distances = dtw.matrix(produced, targets)
+    s = nearest_scores(distances, patterns, names, iterative_of)
+    s["margin"] = worst_margin(distances, patterns, names)
     return (s["correct_all"] & s["correct_class"]).mean(1), s
+
+
+def worst_margin(distances, patterns, action_names):
+    """(S,) per seed, over its commands, the smallest ratio of the nearest other target's DTW
+    to the own target's: above 1 every command is right, and the larger, the more a small
+    disturbance (the robot's tracking, live) can be absorbed before an answer flips."""
+    truth = np.array([action_names.index(a) for a in patterns.actions])
+    rows = np.arange(len(truth))
+    own = distances[:, rows, truth]
+    others = distances.copy()
+    others[:, rows, truth] = np.inf
+    return (others.min(-1) / np.maximum(own, 1e-12)).min(-1)

@@ -59,13 +59,17 @@ def train_run(config, out, max_epochs=None, show_progress=True):
     bar.close()
 
     # Closed-loop accuracy after II (stage II commands) and after III (all 24): picks `best`.
-    acc = {}
+    acc, margin = {}, None
     for stage, stages in ((2, (2,)), (3, (2, 3))):
         pats = build_patterns(dataset, stage_sequences(dataset, stages), config, lower, upper)
         r = results[stage - 1]
-        acc[stage], _ = scoring.closed_loop_accuracy(r.w_in.double(), r.w_out.double(), pats, dataset, lower, upper)
+        acc[stage], scores = scoring.closed_loop_accuracy(r.w_in.double(), r.w_out.double(), pats, dataset,
+                                                          lower, upper)
+        margin = scores["margin"]          # after III, over all 24 commands
     seeds = seed_list(config)
-    score = acc[3] + 1e-3 * acc[2] - 1e-6 * results[2].mse_end   # ties: stage II, then training error
+    # Ties (many seeds score 100%): stage II, then the widest worst-case DTW margin, the seed
+    # whose answers a live robot's small tracking errors are least likely to flip.
+    score = acc[3] + 1e-3 * acc[2] + 1e-6 * np.minimum(margin, 10.0)
     best = seeds[int(np.argmax(score))]
 
     stages = [stage_blob(r) for r in results]
@@ -83,6 +87,7 @@ def train_run(config, out, max_epochs=None, show_progress=True):
         "closed_loop_accuracy_per_seed": {str(s): acc[s].tolist() for s in acc},
         "closed_loop_accuracy_mean": {str(s): float(acc[s].mean()) for s in acc},
         "best_seed": best, "seeds": seeds,
+        "closed_loop_worst_margin_per_seed": np.round(margin, 4).tolist(),
     }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
