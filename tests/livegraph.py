@@ -45,8 +45,14 @@ class LiveGraph:
         self.place_pub = self.client.publisher(String, '/sim/object', RELIABLE)
 
     def wait_until_up(self, timeout: float = 90.0) -> None:
-        up = wait_for(lambda: set(NODES) <= set(self.client.node.get_node_names()) and self.joints, timeout)
-        if not up:
+        node = self.client.node
+        # Node names come before the nodes' own readers are discovered: wait for the readers
+        # of the detector's features (network + this test) and of the joint states (detector,
+        # tracker, network, this test), or the first command meets a network that saw nothing.
+        wired = lambda: (set(NODES) <= set(node.get_node_names()) and self.joints
+                         and node.count_subscribers('/object_detector/features') >= 2
+                         and node.count_subscribers('/icub/joint_states') >= 4)
+        if not wait_for(wired, timeout):
             raise RuntimeError('graph did not come up:\n' + self.logs())
         for publisher in (self.say_pub, self.place_pub):
             assert self.client.wait_for_subscriber(publisher, 30)

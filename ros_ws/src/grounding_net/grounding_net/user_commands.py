@@ -132,6 +132,11 @@ def wait_graph(argv=None) -> int:
         while missing and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.2)
             missing = set(args.nodes) - set(node.get_node_names())
+        # Names come before the nodes' readers are discovered; the network must hear the
+        # detector before a first command can find a tool in view.
+        while time.monotonic() < deadline and not missing and 'grounding_net' in args.nodes \
+                and node.count_subscribers('/object_detector/features') == 0:
+            rclpy.spin_once(node, timeout_sec=0.2)
     if missing:
         print(f'not up after {args.timeout:.0f} s: {", ".join(sorted(missing))}', file=sys.stderr)
         return 1
