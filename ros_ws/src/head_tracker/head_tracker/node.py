@@ -20,7 +20,7 @@ from icub_sim.robot import NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TABLE_TOP_Z
 
 from object_detector.eye_kinematics import EyeKinematics
-from object_detector.joint_history import JointHistory
+from object_detector.joint_history import JointHistory, stamp_seconds
 from object_detector.table_geometry import TablePlane
 
 from .control import HeadTracker, TargetError, TrackerParams
@@ -28,10 +28,6 @@ from .gaze import PITCH, YAW, solve_gaze
 
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 WARN_PERIOD_S = 5.0
-
-
-def stamp_seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class HeadTrackerNode(Node):

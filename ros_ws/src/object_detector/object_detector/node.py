@@ -26,17 +26,13 @@ from .descriptors import NAMES
 from .detector import DetectorParams, ObjectDetector, Status, segmented_image
 from .eye_kinematics import EyeKinematics
 from .image_conversion import ImageConversionError, fill_image, image_to_rgb
-from .joint_history import JointHistory
+from .joint_history import JointHistory, stamp_seconds
 from .segmentation import SegmentationParams
 from .shape_model import ShapeModel
 
 LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WARN_PERIOD_S = 5.0
-
-
-def stamp_seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class ObjectDetectorNode(Node):
