@@ -52,7 +52,8 @@ class LiveGraph:
         wired = lambda: (set(NODES) <= set(node.get_node_names()) and self.joints
                          and node.count_subscribers('/object_detector/features') >= 2
                          and node.count_subscribers('/icub/joint_states') >= 4)
-        if not wait_for(wired, timeout):
+        ready = lambda: any(json.loads(m.data)['state'] == 'ready' for _, m in list(self.statuses))
+        if not wait_for(lambda: wired() and ready(), timeout):
             raise RuntimeError('graph did not come up:\n' + self.logs())
         for publisher in (self.say_pub, self.place_pub):
             assert self.client.wait_for_subscriber(publisher, 30)

@@ -77,8 +77,11 @@ class GroundingNode(Node):
     def on_joint_states(self, msg: JointState) -> None:
         index = {name: i for i, name in enumerate(msg.name)}
         if all(name in index for name in ARM_JOINTS) and len(msg.position) == len(msg.name):
+            first = self.arm_joints[1] is None
             self.arm_joints = (time.monotonic(), np.array([msg.position[index[n]] for n in ARM_JOINTS]))
             self.arm_joints_stamp_ns = rclpy.time.Time.from_msg(msg.header.stamp).nanoseconds
+            if first:  # clients can wait for this instead of guessing when the robot is heard
+                self.publish_status('ready', '')
 
     def on_features(self, msg: Float32MultiArray) -> None:
         values = np.asarray(msg.data, dtype=float)
