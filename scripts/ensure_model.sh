@@ -10,8 +10,8 @@ cd "$ROOT"
 fits() {
   "$ROOT/.venv/bin/python" - "$1" <<'PY'
 import sys
-from grounding_net import checkpoint
-from grounding_net.data import load_dataset
+from grounding_lab import checkpoint
+from grounding_lab.data import load_dataset
 try:
     checkpoint.read(sys.argv[1], load_dataset('data/dataset_v1.json')['lexicon'])
 except checkpoint.CheckpointError as err:

@@ -39,5 +39,5 @@ for preset in default paper; do
   mkdir -p "$out/$preset"
   cp "$run"/report.md "$run"/evaluation.json "$run"/metrics.json "$run"/*.png "$out/$preset/"
 done
-python -m grounding_net.summary "$out" default paper
+python -m grounding_lab.summary "$out" default paper
 echo "== wrote $out/report.md and $out/metrics.json"

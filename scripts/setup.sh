@@ -9,7 +9,9 @@ PYTHON="${PYTHON:-python3}"
 VENV="$ROOT/.venv"
 COLCON_VENV="$ROOT/.venv-colcon"
 
-packages=(sim ros_ws/src/icub_bridge ros_ws/src/object_detector ros_ws/src/head_tracker ros_ws/src/grounding_net)
+# Every package under ros_ws/src is installed: a new package needs no edit here.
+packages=(sim)
+for dir in ros_ws/src/*/; do [[ -f "$dir/setup.py" ]] && packages+=("${dir%/}"); done
 
 inputs_hash() {
   # Everything that changes what gets installed: the pins and the packages' metadata.
@@ -36,11 +38,12 @@ else
   for p in "${packages[@]}"; do editable+=(-e "$p"); done
   pip_in "$VENV" install --quiet --no-deps --no-build-isolation "${editable[@]}"
   # Fail loudly here rather than in the first test if anything is missing.
-  "$VENV/bin/python" - <<'PY'
-import importlib
+  ros_packages=("${packages[@]:1}")
+  "$VENV/bin/python" - "${ros_packages[@]##*/}" <<'PY'
+import importlib, sys
 for mod in ["rclpy", "sensor_msgs.msg", "geometry_msgs.msg", "std_msgs.msg", "pybullet", "icub_models",
             "numpy", "cv2", "torch", "scipy", "matplotlib", "dtaidistance", "tqdm", "pytest",
-            "icub_sim", "icub_bridge", "object_detector", "head_tracker", "grounding_net"]:
+            "icub_sim", *sys.argv[1:]]:
     importlib.import_module(mod)
 PY
   echo "$want" > "$stamp"

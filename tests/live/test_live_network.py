@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from grounding_net.data import load_dataset
+from grounding_lab.data import load_dataset
 from grounding_net.live import LiveNetwork
 from grounding_net.verbal_command import VerbalCommand
 from livegraph import default_checkpoint

@@ -19,8 +19,6 @@ setup(
     entry_points={
         'console_scripts': [
             'grounding_net = grounding_net.node:main',
-            'grounding_train = grounding_net.train:main',
-            'grounding_evaluate = grounding_net.evaluate:main',
         ],
     },
 )

@@ -22,7 +22,7 @@ from std_msgs.msg import Float32MultiArray, String
 
 from icub_sim.lexicon import repo_root
 
-from .data import load_dataset
+from grounding_lab.data import load_dataset
 from .user_commands import RELIABLE, STATUS_QOS, publish_string
 from .verbal_command import CommandError, parse_command
 

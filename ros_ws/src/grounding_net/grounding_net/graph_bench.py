@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 
 from icub_sim.lexicon import repo_root
 
-from .data import load_dataset
+from grounding_lab.data import load_dataset
 from .demo import DemoClient
 from .user_commands import RELIABLE
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from . import checkpoint, dtw
-from .data import OUT_SLICES, STEPS
+from grounding_lab import checkpoint, dtw
+from grounding_lab.data import OUT_SLICES, STEPS
 from .verbal_command import VerbalCommand
 
 GRIP_FOR_SIZE = {True: 'power', False: 'precision'}  # paper Sect. 4.2.2: big tools, power grasp

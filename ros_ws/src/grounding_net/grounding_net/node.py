@@ -25,8 +25,8 @@ from std_msgs.msg import Float32MultiArray, String
 from icub_sim.lexicon import repo_root
 from icub_sim.robot import ARM_JOINTS
 
-from .checkpoint import CheckpointError
-from .data import DatasetError, load_dataset
+from grounding_lab.checkpoint import CheckpointError
+from grounding_lab.data import DatasetError, load_dataset
 from .live import Execution, LiveNetwork
 from .user_commands import RELIABLE, STATUS_QOS
 from .verbal_command import CommandError, parse_command

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from grounding_net import checkpoint, data
+from grounding_lab import checkpoint, data
 
 
 def test_missing_checkpoint(tmp_path):
@@ -62,6 +62,6 @@ def test_bad_dataset_files(tmp_path):
 
 
 def test_evaluate_cli_names_the_missing_checkpoint(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "grounding_net.evaluate", str(tmp_path / "norun")],
+    r = subprocess.run([sys.executable, "-m", "grounding_lab.evaluate", str(tmp_path / "norun")],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "checkpoint.pt does not exist" in r.stderr

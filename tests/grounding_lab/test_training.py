@@ -5,9 +5,9 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from grounding_net import checkpoint, data, dtw, scoring, trainer
-from grounding_net.config import get_preset
-from grounding_net.seed import init_weights
+from grounding_lab import checkpoint, data, dtw, scoring, trainer
+from grounding_lab.config import get_preset
+from grounding_lab.seed import init_weights
 
 
 def test_short_training_reduces_loss_by_a_large_factor(data_path):

@@ -1,6 +1,6 @@
 """Combine per-preset evaluations into results/report.md and results/metrics.json.
 
-  python -m grounding_net.summary OUT default paper
+  python -m grounding_lab.summary OUT default paper
 """
 import json
 import sys

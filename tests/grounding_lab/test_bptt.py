@@ -5,10 +5,10 @@ from dataclasses import replace
 import pytest
 import torch
 
-from grounding_net import bptt, data, reference, trainer
-from grounding_net.config import get_preset
-from grounding_net.model import JordanNet
-from grounding_net.seed import init_weights
+from grounding_lab import bptt, data, reference, trainer
+from grounding_lab.config import get_preset
+from grounding_lab.model import JordanNet
+from grounding_lab.seed import init_weights
 
 
 def patterns_for(data_path, preset, stages, **kw):

@@ -4,7 +4,7 @@ import os
 import subprocess
 from pathlib import Path
 
-from grounding_net.evaluate import evaluate
+from grounding_lab.evaluate import evaluate
 
 ROOT = Path(__file__).resolve().parents[2]
 

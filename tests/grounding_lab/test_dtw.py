@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from grounding_net import dtw
+from grounding_lab import dtw
 
 
 def test_one_dimensional_hand_computed():

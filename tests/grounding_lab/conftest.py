@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from grounding_net.config import get_preset
-from grounding_net.synthetic import make_dataset
+from grounding_lab.config import get_preset
+from grounding_lab.synthetic import make_dataset
 
 ROOT = Path(__file__).resolve().parents[2]
 REAL_DATA = ROOT / "data" / "dataset_v1.json"
@@ -24,7 +24,7 @@ def data_path(tmp_path_factory):
 @pytest.fixture(scope="session")
 def tiny_run(tmp_path_factory, data_path):
     """A 3-seed default-preset run, 2,500 epochs per stage: enough for USE KNIFE to chop."""
-    from grounding_net.train import train_run
+    from grounding_lab.train import train_run
     out = tmp_path_factory.mktemp("runs") / "tiny"
     config = replace(get_preset("default", data_path=str(data_path)), seeds=3, max_epochs=2500, num_threads=1)
     metrics = train_run(config, out, show_progress=False)

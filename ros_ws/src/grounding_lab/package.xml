@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>grounding_lab</name>
+  <version>0.1.0</version>
+  <description>The offline lab: the paper's Jordan P-RNN, its data, training, evaluation and reports</description>
+  <maintainer email="maintainers@users.noreply.example">iCub grounding maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <!-- No rclpy: a pure library. torch (CPU), dtaidistance and icub_sim are pip-installed by scripts/setup.sh -->
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-pytorch</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
