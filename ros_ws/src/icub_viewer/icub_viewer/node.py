@@ -1,0 +1,187 @@
+"""icub_viewer: the robot's streams on one local web page, and a command box that talks back.
+
+Subscribes to the camera, the detector's segmentation, target and status, the joint states,
+the arm and head commands and /grounding/status; serves the page on `host`:`port`
+(127.0.0.1 unless the user names another address; port 0 picks a free one) and pushes
+JPEG frames and JSON over a WebSocket. What a tab sends is checked (protocol.py) and
+published on /grounding/command or /sim/object. Topic names are relative, so namespaces and
+remapping (`--ros-args -r icub/joint_states:=...`) apply.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+import cv2
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import String
+
+from icub_ros import qos
+from icub_ros.images import ImageConversionError, image_to_rgb
+from icub_ros.stamps import stamp_seconds
+from icub_sim.lexicon import load_lexicon, repo_root
+
+from .protocol import Request
+from .server import ServerStartError, ViewerServer
+from .views import (ARM_JOINTS, HEAD_JOINTS, JointSampler, StatusLog, blob_outline, detector_view,
+                    load_trained, trajectory_view)
+
+CAMERA, SEGMENTED = b'\x00', b'\x01'  # first byte of a binary frame: which picture it is
+LOOPBACK = ('127.0.0.1', 'localhost', '::1')
+WARN_PERIOD_S = 5.0
+
+
+class ViewerNode(Node):
+    def __init__(self):
+        super().__init__('icub_viewer')
+        host = self._param('host', '127.0.0.1', 'address the page is served on; loopback unless you '
+                           'name another (anyone who reaches it can command the robot)')
+        port = self._param('port', 8080, 'TCP port of the page; 0 picks a free one (the URL is logged)')
+        window_s = self._param('window_s', 10.0, 'seconds of joint history in the plots')
+        plot_rate = self._param('plot_rate', 20.0, 'joint samples per second sent to the page')
+        self.jpeg_quality = self._param('jpeg_quality', 80, 'JPEG quality of the pushed frames (1-100)')
+        dataset = self._param('dataset', str(repo_root() / 'data' / 'dataset_v1.json'),
+                              'data set with the trained trajectories drawn after a command')
+        if not (0 <= port <= 65535 and window_s > 0 and plot_rate > 0 and 1 <= self.jpeg_quality <= 100):
+            raise ValueError(f'bad parameters: port {port} (0-65535), window_s {window_s} (> 0), '
+                             f'plot_rate {plot_rate} (> 0), jpeg_quality {self.jpeg_quality} (1-100)')
+        self.trained = self._trained(dataset)
+        self.joints = JointSampler(plot_rate, window_s)
+        self.statuses = StatusLog()
+        self._warned_at: dict[str, float] = {}
+
+        self.command_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
+        self.object_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
+        tools = load_lexicon().object_words
+        self.server = ViewerServer(
+            host, port, tools, self.on_request, window_rows=self.joints.window.maxlen,
+            hello={'tools': list(tools), 'arm_joints': list(ARM_JOINTS), 'head_joints': list(HEAD_JOINTS),
+                   'window_s': window_s},
+            log=self.get_logger().info)
+        url = self.server.start()
+
+        sensor, command = qos.SENSOR_SUBSCRIBER, qos.COMMAND
+        self.create_subscription(Image, 'icub/camera/image_raw', self.on_camera, sensor)
+        self.create_subscription(Image, 'object_detector/segmented', self.on_segmented, sensor)
+        self.create_subscription(PointStamped, 'object_detector/target', self.on_target, sensor)
+        self.create_subscription(String, 'object_detector/status', self.on_detector_status, qos.LATEST)
+        self.create_subscription(JointState, 'icub/joint_states', self.on_joint_states, sensor)
+        self.create_subscription(JointState, 'icub/right_arm/command', self.on_command_sent, command)
+        self.create_subscription(JointState, 'icub/head/command', self.on_command_sent, command)
+        self.create_subscription(String, 'grounding/status', self.on_status, qos.STATUS)
+        if host not in LOOPBACK:
+            self.get_logger().warning(f'serving on {host}: anyone who can reach it can command the robot')
+        self.get_logger().info(f'viewer at {url}')
+
+    def _param(self, name: str, default, description: str):
+        return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
+
+    def _trained(self, path: str) -> dict:
+        try:
+            return load_trained(path)
+        except (OSError, ValueError, KeyError) as err:
+            # The page still works without it: it then draws the executed trajectory alone.
+            self.get_logger().error(f'no trained trajectories from {path}: {err}')
+            return {}
+
+    # --- pictures: encoded only while a tab is open --------------------------------------
+    def on_camera(self, msg: Image) -> None:
+        if self.server.clients:
+            rgb = self._rgb(msg, 'camera')
+            if rgb is not None:
+                self.server.offer('camera', CAMERA + self._jpeg(rgb))
+
+    def on_segmented(self, msg: Image) -> None:
+        if self.server.clients:
+            rgb = self._rgb(msg, 'segmented')
+            if rgb is not None:
+                self.server.offer('segmented', SEGMENTED + self._jpeg(rgb))
+                self.server.offer_json('outline', {'type': 'outline', 'points': blob_outline(rgb),
+                                                   'width': int(msg.width), 'height': int(msg.height)})
+
+    def on_target(self, msg: PointStamped) -> None:
+        self.server.offer_json('target', {'type': 'target', 'x': round(msg.point.x, 1),
+                                          'y': round(msg.point.y, 1), 'area_px': round(msg.point.z)})
+
+    def _rgb(self, msg: Image, what: str):
+        try:
+            return image_to_rgb(msg)
+        except ImageConversionError as err:
+            self._warn(what, f'dropped a {what} frame: {err}')
+            return None
+
+    def _jpeg(self, rgb) -> bytes:
+        ok, jpeg = cv2.imencode('.jpg', cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
+                                [cv2.IMWRITE_JPEG_QUALITY, int(self.jpeg_quality)])
+        return jpeg.tobytes() if ok else b''
+
+    # --- words and joints ----------------------------------------------------------------
+    def on_detector_status(self, msg: String) -> None:
+        summary = self._json(msg, 'object_detector/status')
+        if summary is not None:
+            self.server.offer_json('detector', detector_view(summary))
+
+    def on_status(self, msg: String) -> None:
+        status = self._json(msg, 'grounding/status')
+        if status is None:
+            return
+        self.statuses.add(status)
+        self.server.offer_json('status', self.statuses.view())
+        trajectory = trajectory_view(status, self.trained)
+        if trajectory is not None:
+            self.server.offer_json('trajectory', trajectory)
+
+    def on_joint_states(self, msg: JointState) -> None:
+        row = self.joints.measure(stamp_seconds(msg.header.stamp), msg.name, msg.position)
+        if row is not None:
+            self.server.offer_row(row)
+
+    def on_command_sent(self, msg: JointState) -> None:
+        self.joints.command(msg.name, msg.position)
+
+    def _json(self, msg: String, topic: str):
+        try:
+            value = json.loads(msg.data)
+        except json.JSONDecodeError as err:
+            self._warn(topic, f'ignoring a message on {topic} that is not JSON: {err}')
+            return None
+        return value if isinstance(value, dict) else None
+
+    # --- requests from a tab (the server's thread; rclpy publishers are thread-safe) ----
+    def on_request(self, request: Request) -> None:
+        publisher = self.command_pub if request.kind == 'command' else self.object_pub
+        publisher.publish(String(data=request.text))
+        self.get_logger().info(f'tab: {request.kind} {request.text!r}')
+
+    def _warn(self, key: str, text: str) -> None:
+        # Once per WARN_PERIOD_S per kind: a stream of bad messages must not flood the log.
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if now - self._warned_at.get(key, -1e9) >= WARN_PERIOD_S:
+            self._warned_at[key] = now
+            self.get_logger().warning(text)
+
+    def destroy_node(self):
+        self.server.stop()
+        return super().destroy_node()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = ViewerNode()
+    except (ServerStartError, ValueError) as err:
+        rclpy.logging.get_logger('icub_viewer').fatal(f'cannot start: {err}')
+        rclpy.try_shutdown()
+        sys.exit(1)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

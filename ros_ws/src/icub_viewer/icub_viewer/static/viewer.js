@@ -1,0 +1,222 @@
+// The viewer page: one WebSocket to the icub_viewer node; binary frames are JPEG pictures
+// (first byte 0: camera, 1: segmentation), text frames are JSON objects with a "type".
+'use strict';
+
+const $ = id => document.getElementById(id);
+const MEASURED = '#1f5fbf', COMMANDED = '#e07b00', EXECUTED = '#d11', TRAINED = '#000';
+
+// What the browser test reads: frames drawn, and how many of them differed from the previous.
+window.viewerStats = { cameraFrames: 0, distinctFrames: 0, frameTimes: [], messages: 0 };
+
+const state = {
+  socket: null,
+  hello: null,
+  rows: [],           // [t, 9 measured, 9 commanded]
+  outline: null,      // {points, width, height}
+  target: null,
+  jointCanvases: [],
+  trajectoryCanvases: [],
+  lastChecksum: -1,
+};
+
+// --- pictures: decode only the newest; a frame that arrives while one decodes replaces
+// the waiting one, so a slow tab skips frames instead of falling behind.
+const pictures = {
+  0: { canvas: $('camera'), pending: null, busy: false, bitmap: null, overlay: true },
+  1: { canvas: $('segmented'), pending: null, busy: false, bitmap: null, overlay: false },
+};
+
+function checksum(bytes) {
+  let h = 2166136261;
+  for (let i = 0; i < bytes.length; i += 3) { h = Math.imul(h ^ bytes[i], 16777619); }
+  return (h ^ bytes.length) >>> 0;
+}
+
+function onPicture(buffer) {
+  const bytes = new Uint8Array(buffer);
+  const picture = pictures[bytes[0]];
+  if (!picture) return;
+  const jpeg = bytes.subarray(1);
+  if (bytes[0] === 0) {
+    const sum = checksum(jpeg);
+    picture.pendingChanged = sum !== state.lastChecksum;
+    state.lastChecksum = sum;
+  }
+  picture.pending = new Blob([jpeg], { type: 'image/jpeg' });
+  if (!picture.busy) decodeNext(picture);
+}
+
+function decodeNext(picture) {
+  const blob = picture.pending;
+  if (!blob) { picture.busy = false; return; }
+  const changed = picture.pendingChanged;
+  picture.pending = null;
+  picture.busy = true;
+  createImageBitmap(blob).then(bitmap => {
+    if (picture.bitmap) picture.bitmap.close();
+    picture.bitmap = bitmap;
+    drawPicture(picture);
+    if (picture.overlay) {
+      const stats = window.viewerStats;
+      stats.cameraFrames += 1;
+      if (changed) stats.distinctFrames += 1;
+      stats.frameTimes.push(performance.now());
+      if (stats.frameTimes.length > 100) stats.frameTimes.shift();
+    }
+  }).catch(() => {}).finally(() => decodeNext(picture));
+}
+
+function drawPicture(picture) {
+  const canvas = picture.canvas, ctx = canvas.getContext('2d');
+  if (!picture.bitmap) return;
+  ctx.drawImage(picture.bitmap, 0, 0, canvas.width, canvas.height);
+  if (!picture.overlay) return;
+  const outline = state.outline;
+  if (outline && outline.points.length > 2) {
+    const sx = canvas.width / outline.width, sy = canvas.height / outline.height;
+    ctx.strokeStyle = '#0f0';
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    outline.points.forEach(([x, y], i) => i ? ctx.lineTo(x * sx, y * sy) : ctx.moveTo(x * sx, y * sy));
+    ctx.closePath();
+    ctx.stroke();
+  }
+  if (state.target) {
+    const { x, y } = state.target;
+    ctx.strokeStyle = '#ff0';
+    ctx.beginPath();
+    ctx.moveTo(x - 6, y); ctx.lineTo(x + 6, y); ctx.moveTo(x, y - 6); ctx.lineTo(x, y + 6);
+    ctx.stroke();
+  }
+}
+
+// --- words -------------------------------------------------------------------------------
+function statusLine(s) {
+  switch (s.state) {
+    case 'executing': return `executing ${s.step} of ${s.steps}`;
+    case 'done': return `done \u2192 ${s.nearest_action}`;
+    case 'rejected': return `rejected: ${s.reason}`;
+    case 'accepted': return `accepted (${s.grip} grip)`;
+    default: return s.state;
+  }
+}
+
+function quoted(command) { return command === '' ? '(empty command)' : `"${command}"`; }
+
+const handlers = {
+  hello(m) {
+    state.hello = m;
+    const picker = $('tool-picker');
+    picker.replaceChildren(...[...m.tools, 'NONE'].map(name => new Option(name, name)));
+    const names = [...m.arm_joints, ...m.head_joints];
+    const plots = $('joint-plots');
+    plots.replaceChildren();
+    state.jointCanvases = names.map(name => ({ name, canvas: makeCanvas(plots, 230, 110) }));
+    const trajectory = $('trajectory-plots');
+    trajectory.replaceChildren();
+    state.trajectoryCanvases = m.arm_joints.map(name => ({ name, canvas: makeCanvas(trajectory, 250, 110) }));
+  },
+  joints(m) {
+    state.rows.push(...m.rows);
+    const window_s = state.hello ? state.hello.window_s : 10;
+    const newest = state.rows.length ? state.rows[state.rows.length - 1][0] : 0;
+    let drop = 0;
+    while (drop < state.rows.length && state.rows[drop][0] < newest - window_s) drop++;
+    if (drop) state.rows.splice(0, drop);
+  },
+  outline(m) { state.outline = m; },
+  target(m) { state.target = m; },
+  detector(m) {
+    const seen = $('seen');
+    seen.textContent = m.status === 'tool' ? `sees: ${m.words}` : `${m.words}${m.reason ? ': ' + m.reason : ''}`;
+  },
+  status(m) {
+    const log = m.log.filter(s => s.state !== 'ready');
+    const list = $('status-log');
+    list.replaceChildren(...log.slice(-14).reverse().map(s => {
+      const li = document.createElement('li');
+      li.className = s.state;
+      li.textContent = `${new Date(s.stamp * 1000).toLocaleTimeString()} ${quoted(s.command)}: ${statusLine(s)}`;
+      return li;
+    }));
+    const now = $('status-now');
+    const last = m.log[m.log.length - 1];
+    if (!last) return;
+    now.className = 'headline ' + last.state;
+    now.textContent = last.state === 'ready' ? 'ready: the robot is heard' : `${quoted(last.command)}: ${statusLine(last)}`;
+  },
+  trajectory(m) {
+    const dtw = m.dtw_to_nearest === undefined ? '' : ` (DTW ${Number(m.dtw_to_nearest).toFixed(3)})`;
+    $('trajectory-title').textContent =
+      `${quoted(m.command)} \u2192 ${m.nearest_action}${dtw}: executed (red) against trained ${m.nearest_action} (black, dashed)`;
+    state.trajectoryCanvases.forEach(({ name, canvas }, j) => {
+      const series = [];
+      if (m.trained) series.push({ xs: m.trained.map((_, i) => i), ys: m.trained.map(r => r[j]), color: TRAINED, dash: [4, 3] });
+      series.push({ xs: m.executed.map((_, i) => i), ys: m.executed.map(r => r[j]), color: EXECUTED });
+      drawPlot(canvas, series, { title: `${name} (step)` });
+    });
+  },
+  reply(m) {
+    const reply = $('reply');
+    reply.className = m.ok ? 'small' : 'small error';
+    reply.textContent = m.ok ? (m.kind === 'tool' ? `placed ${m.text}` : `said ${quoted(m.text)}`) : `refused: ${m.reason}`;
+  },
+};
+
+function drawJoints() {
+  if (!state.hello || !state.rows.length) return;
+  const rows = state.rows, n = state.jointCanvases.length;
+  const newest = rows[rows.length - 1][0];
+  const xs = rows.map(r => r[0] - newest);
+  state.jointCanvases.forEach(({ name, canvas }, j) => {
+    drawPlot(canvas, [
+      { xs, ys: rows.map(r => r[1 + n + j]), color: COMMANDED, dash: [5, 3] },
+      { xs, ys: rows.map(r => r[1 + j]), color: MEASURED },
+    ], { title: name, xmin: -state.hello.window_s, xmax: 0 });
+  });
+}
+
+function drawRates() {
+  const times = window.viewerStats.frameTimes.filter(t => t > performance.now() - 2000);
+  $('rates').textContent = `camera: ${(times.length / 2).toFixed(1)} frames/s drawn`;
+}
+
+// --- the socket ----------------------------------------------------------------------------
+function send(message) {
+  if (state.socket && state.socket.readyState === WebSocket.OPEN) {
+    state.socket.send(JSON.stringify(message));
+  } else {
+    handlers.reply({ ok: false, reason: 'not connected to the viewer' });
+  }
+}
+
+function connect() {
+  const socket = new WebSocket(`ws://${location.host}/ws`);
+  socket.binaryType = 'arraybuffer';
+  state.socket = socket;
+  socket.onopen = () => { $('connection').textContent = 'live'; $('connection').className = 'on'; };
+  socket.onclose = () => {
+    $('connection').textContent = 'disconnected; retrying';
+    $('connection').className = 'off';
+    setTimeout(connect, 1000);
+  };
+  socket.onmessage = event => {
+    window.viewerStats.messages += 1;
+    if (event.data instanceof ArrayBuffer) { onPicture(event.data); return; }
+    const message = JSON.parse(event.data);
+    const handler = handlers[message.type];
+    if (handler) handler(message);
+  };
+}
+
+$('command-form').addEventListener('submit', event => {
+  event.preventDefault();
+  send({ type: 'command', text: $('command-box').value });
+});
+$('tool-form').addEventListener('submit', event => {
+  event.preventDefault();
+  send({ type: 'tool', tool: $('tool-picker').value });
+});
+setInterval(drawJoints, 200);
+setInterval(drawRates, 500);
+connect();

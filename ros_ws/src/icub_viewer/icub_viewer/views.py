@@ -1,0 +1,124 @@
+"""What the page draws, computed from the graph's messages (plain values in, JSON-ready out).
+
+No rclpy here: the node passes names, positions and decoded JSON, so each view is tested
+without a graph.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections import deque
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from icub_sim.robot import ARM_JOINTS
+
+HEAD_JOINTS = ('neck_pitch', 'neck_yaw')  # the two the head tracker commands
+PLOTTED_JOINTS = ARM_JOINTS + HEAD_JOINTS
+MAX_OUTLINE_POINTS = 400
+STATUS_FIELDS = ('state', 'command', 'stamp', 'words', 'grip', 'step', 'steps', 'reason',
+                 'nearest_action', 'dtw_to_nearest', 'words_out')
+
+
+class JointSampler:
+    """Measured and commanded angles of the plotted joints, sampled at `rate` Hz.
+
+    Joint states come at 100 Hz; a plot needs far fewer points, and every row is sent to
+    every tab. A row is [t, 9 measured, 9 commanded] (None where nothing was heard yet).
+    """
+
+    def __init__(self, rate: float, window_s: float, joints=PLOTTED_JOINTS):
+        self.joints = tuple(joints)
+        self.period = 1.0 / rate
+        self.commanded = {name: None for name in self.joints}
+        self.window = deque(maxlen=max(1, int(math.ceil(rate * window_s))))
+        self._last_t = -math.inf
+
+    def command(self, names, positions) -> None:
+        for name, value in zip(names, positions):
+            if name in self.commanded and math.isfinite(value):
+                self.commanded[name] = round(float(value), 4)
+
+    def measure(self, t: float, names, positions) -> list | None:
+        """The new row, or None when it is too soon after the last one (or joints are missing)."""
+        if t - self._last_t < self.period * 0.999:
+            return None
+        index = {name: i for i, name in enumerate(names)}
+        if len(positions) != len(names) or not all(name in index for name in self.joints):
+            return None
+        self._last_t = t
+        measured = [round(float(positions[index[name]]), 4) for name in self.joints]
+        row = [round(t, 3), *measured, *(self.commanded[name] for name in self.joints)]
+        self.window.append(row)
+        return row
+
+
+def blob_outline(segmented_rgb: np.ndarray) -> list[list[int]]:
+    """The outline of the largest blob in the detector's segmented image (tool on black)."""
+    mask = (segmented_rgb.max(axis=2) > 0).astype(np.uint8)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
+        return []
+    largest = max(contours, key=cv2.contourArea)
+    points = cv2.approxPolyDP(largest, 0.7, True).reshape(-1, 2)
+    if len(points) > MAX_OUTLINE_POINTS:
+        points = points[np.linspace(0, len(points) - 1, MAX_OUTLINE_POINTS).astype(int)]
+    return points.tolist()
+
+
+def detector_view(summary: dict) -> dict:
+    """The detector's status as the page's caption: colour, size and shape as words."""
+    view = {'type': 'detector', 'status': summary.get('status', '?')}
+    for key in ('colour', 'size', 'shape', 'reason', 'area_cm2'):
+        if key in summary:
+            view[key] = summary[key]
+    words = [summary[k] for k in ('size', 'colour', 'shape') if summary.get(k)]
+    view['words'] = ' '.join(words) if words else view['status'].replace('_', ' ')
+    return view
+
+
+class StatusLog:
+    """The recent /grounding/status messages, compact (no trajectories), newest last."""
+
+    def __init__(self, keep: int = 40):
+        self.entries = deque(maxlen=keep)
+
+    def add(self, status: dict) -> dict:
+        entry = {k: status[k] for k in STATUS_FIELDS if k in status}
+        self.entries.append(entry)
+        return entry
+
+    def view(self) -> dict:
+        return {'type': 'status', 'log': list(self.entries)}
+
+
+def status_line(status: dict) -> str:
+    """One line for a status, as the page and say.sh word it."""
+    state = status.get('state')
+    if state == 'executing':
+        return f'executing {status.get("step")} of {status.get("steps")}'
+    if state == 'done':
+        return f'done \u2192 {status.get("nearest_action")}'
+    if state == 'rejected':
+        return f'rejected: {status.get("reason", "")}'
+    return str(state)
+
+
+def load_trained(dataset_path) -> dict[str, list]:
+    """The trained trajectory of each action (stage 2 sequences, 13 rows of 7 angles)."""
+    data = json.loads(Path(dataset_path).read_text())
+    return {s['action']: s['joints_rad'] for s in data['sequences'] if s['stage'] == 2}
+
+
+def trajectory_view(status: dict, trained: dict[str, list]) -> dict | None:
+    """The executed trajectory of a `done` status against the trained one of its nearest
+    action, as the demo's picture shows it; None for other states or a status without rows."""
+    executed = status.get('executed_rad')
+    if status.get('state') != 'done' or not executed:
+        return None
+    nearest = status.get('nearest_action')
+    return {'type': 'trajectory', 'command': status.get('command', ''), 'nearest_action': nearest,
+            'dtw_to_nearest': status.get('dtw_to_nearest'), 'joints': list(ARM_JOINTS),
+            'executed': executed, 'trained': trained.get(nearest)}

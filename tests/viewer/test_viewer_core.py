@@ -1,0 +1,131 @@
+"""The viewer's pure parts, without a graph: request checks, mailboxes, views."""
+import asyncio
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from icub_viewer.hub import Hub, Mailbox
+from icub_viewer.protocol import ClientMessageError, parse_client_message
+from icub_viewer.views import (PLOTTED_JOINTS, JointSampler, StatusLog, blob_outline,
+                               detector_view, status_line, trajectory_view)
+
+TOOLS = ('KNIFE', 'HAMMER')
+
+
+@pytest.mark.parametrize('raw, kind, text', [
+    ('{"type": "command", "text": "USE KNIFE"}', 'command', 'USE KNIFE'),
+    ('{"type": "command", "text": ""}', 'command', ''),  # grounding_net rejects it, with its reason
+    ('{"type": "tool", "tool": "hammer "}', 'tool', 'HAMMER'),
+    ('{"type": "tool", "tool": "NONE"}', 'tool', 'NONE'),
+])
+def test_well_formed_requests_are_accepted(raw, kind, text):
+    request = parse_client_message(raw, TOOLS)
+    assert (request.kind, request.text) == (kind, text)
+
+
+@pytest.mark.parametrize('raw, fragment', [
+    (b'\x00\x01', 'binary messages are not accepted'),
+    ('USE KNIFE', 'not JSON'),
+    ('[1, 2]', 'expected a JSON object, got list'),
+    ('{"text": "USE KNIFE"}', "unknown message type None"),
+    ('{"type": "shutdown"}', "unknown message type 'shutdown'"),
+    ('{"type": "command", "text": 5}', '"text" must be a string, got int'),
+    ('{"type": "command"}', '"text" must be a string, got NoneType'),
+    ('{"type": "command", "text": "USE KNIFE", "x": 1}', 'unexpected fields x'),
+    ('{"type": "command", "text": "USE\\u0000KNIFE"}', 'control characters'),
+    (json.dumps({'type': 'command', 'text': 'A' * 201}), 'too long (at most 200)'),
+    ('x' * 3000, 'message of 3000 characters is too long'),
+    ('{"type": "tool", "tool": "SPOON"}', "unknown tool 'SPOON'; known tools: KNIFE, HAMMER, NONE"),
+])
+def test_malformed_requests_are_refused_with_a_reason(raw, fragment):
+    with pytest.raises(ClientMessageError) as err:
+        parse_client_message(raw, TOOLS)
+    assert fragment in str(err.value)
+
+
+def test_a_mailbox_keeps_only_the_latest_of_each_kind():
+    async def scenario():
+        box = Mailbox(max_rows=3)
+        for i in range(50):
+            box.put('camera', bytes([0, i]))
+        box.put('status', '{"n": 1}')
+        box.put_rows([[i] for i in range(10)])
+        replies, latest, rows = await box.take()
+        return box, latest, rows
+    box, latest, rows = asyncio.run(scenario())
+    assert latest == {'camera': bytes([0, 49]), 'status': '{"n": 1}'}
+    assert box.dropped['camera'] == 49
+    assert rows == [[7], [8], [9]]  # bounded by the plot window
+    assert box.latest == {} and not box.ready.is_set()
+
+
+def test_a_new_tab_gets_the_latest_state_and_the_window_and_a_gone_tab_nothing():
+    async def scenario():
+        hub = Hub(window_rows=2)
+        hub.offer('status', 'old')
+        hub.offer('status', 'new')
+        for t in range(5):
+            hub.offer_row([t])
+        first = hub.join()
+        _, latest, rows = await first.take()
+        hub.leave(first)
+        hub.offer('camera', b'\x00x')
+        return latest, rows, first
+    latest, rows, first = asyncio.run(scenario())
+    assert latest == {'status': 'new'} and rows == [[3], [4]]
+    assert first.latest == {}
+
+
+def test_joint_sampler_downsamples_and_holds_the_last_command():
+    sampler = JointSampler(rate=10.0, window_s=1.0)
+    names = list(PLOTTED_JOINTS) + ['torso_yaw']
+    positions = [0.1 * i for i in range(len(names))]
+    assert sampler.measure(0.0, names, positions)[10:] == [None] * 9
+    assert sampler.measure(0.05, names, positions) is None  # faster than 10 Hz: skipped
+    sampler.command(['r_elbow', 'neck_yaw', 'unknown'], [1.5, -0.2, 9.0])
+    row = sampler.measure(0.1, names, positions)
+    assert row[0] == 0.1 and row[1:10] == [round(0.1 * i, 4) for i in range(9)]
+    commanded = dict(zip(PLOTTED_JOINTS, row[10:]))
+    assert commanded['r_elbow'] == 1.5 and commanded['neck_yaw'] == -0.2 and commanded['r_shoulder_pitch'] is None
+    assert sampler.measure(0.3, names[:3], positions[:3]) is None  # a message without the joints
+    for t in range(2, 30):
+        sampler.measure(t * 0.1, names, positions)
+    assert len(sampler.window) == 10
+
+
+def test_the_outline_is_the_largest_blob_of_the_segmented_image():
+    image = np.zeros((240, 320, 3), np.uint8)
+    cv2.rectangle(image, (100, 50), (180, 90), (200, 30, 30), -1)
+    cv2.rectangle(image, (10, 10), (14, 14), (200, 200, 200), -1)
+    points = np.array(blob_outline(image))
+    assert points[:, 0].min() == 100 and points[:, 0].max() == 180
+    assert points[:, 1].min() == 50 and points[:, 1].max() == 90
+    assert blob_outline(np.zeros((240, 320, 3), np.uint8)) == []
+
+
+def test_detector_words_name_colour_size_and_shape():
+    view = detector_view({'status': 'tool', 'colour': 'red', 'size': 'big', 'shape': 'blade'})
+    assert view['words'] == 'big red blade'
+    assert detector_view({'status': 'no_tool', 'reason': 'nothing on the table'})['words'] == 'no tool'
+
+
+def test_status_lines_and_the_log_drop_the_trajectory():
+    assert status_line({'state': 'executing', 'step': 3, 'steps': 12}) == 'executing 3 of 12'
+    assert status_line({'state': 'done', 'nearest_action': 'CHOP'}) == 'done \u2192 CHOP'
+    assert status_line({'state': 'rejected', 'reason': 'empty command'}) == 'rejected: empty command'
+    log = StatusLog(keep=2)
+    for n in range(3):
+        log.add({'state': 'done', 'command': f'C{n}', 'stamp': n, 'executed_rad': [[0.0] * 7]})
+    assert [e['command'] for e in log.view()['log']] == ['C1', 'C2']
+    assert 'executed_rad' not in log.view()['log'][0]
+
+
+def test_trajectory_view_pairs_executed_with_the_nearest_trained():
+    trained = {'CHOP': [[0.0] * 7] * 13}
+    done = {'state': 'done', 'command': 'USE KNIFE', 'nearest_action': 'CHOP', 'dtw_to_nearest': 0.1,
+            'executed_rad': [[0.1] * 7] * 13}
+    view = trajectory_view(done, trained)
+    assert view['trained'] == trained['CHOP'] and view['executed'] == done['executed_rad']
+    assert trajectory_view({'state': 'executing', 'command': 'USE KNIFE'}, trained) is None
