@@ -1,0 +1,83 @@
+"""The graph's topics (docs/architecture.md's contract) and how a recorder subscribes to them.
+
+Pure: QoS is described here as plain values and turned into rclpy profiles by the nodes, so
+the choice is tested without a graph.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# topic -> message type, as published in the graph (docs/architecture.md, "Topic contract").
+GRAPH_TOPICS = {
+    '/clock': 'rosgraph_msgs/msg/Clock',
+    '/icub/joint_states': 'sensor_msgs/msg/JointState',
+    '/icub/right_arm/command': 'sensor_msgs/msg/JointState',
+    '/icub/head/command': 'sensor_msgs/msg/JointState',
+    '/icub/camera/image_raw': 'sensor_msgs/msg/Image',
+    '/icub/camera/camera_info': 'sensor_msgs/msg/CameraInfo',
+    '/icub/right_hand/grasp': 'std_msgs/msg/String',
+    '/sim/object': 'std_msgs/msg/String',
+    '/object_detector/features': 'std_msgs/msg/Float32MultiArray',
+    '/object_detector/target': 'geometry_msgs/msg/PointStamped',
+    '/object_detector/segmented': 'sensor_msgs/msg/Image',
+    '/object_detector/status': 'std_msgs/msg/String',
+    '/grounding/command': 'std_msgs/msg/String',
+    '/grounding/words': 'std_msgs/msg/String',
+    '/grounding/status': 'std_msgs/msg/String',
+}
+
+# Published once by a short-lived client (say.sh, place.sh, the demo) or by a node reacting
+# to one: the recorder subscribes to these at start, reliable, so that a command sent right
+# after a publisher appears is not missed while discovery runs.
+EVENT_TOPICS = ('/grounding/command', '/sim/object', '/icub/right_arm/command', '/icub/head/command',
+                '/icub/right_hand/grasp', '/grounding/words')
+# Latched (transient local) by their publishers: a late recorder still gets the last values.
+LATCHED_TOPICS = ('/grounding/status', '/object_detector/status', '/object_detector/features')
+
+# The camera topics a replay into a fresh detector needs (it reads the neck joints too).
+CAMERA_TOPICS = ('/icub/camera/image_raw', '/icub/camera/camera_info', '/icub/joint_states')
+
+
+@dataclass(frozen=True)
+class SubscriptionQos:
+    reliable: bool
+    transient_local: bool
+    depth: int = 100  # deep: a burst (a chunk written, a slow disk) must not drop messages
+
+
+@dataclass(frozen=True)
+class OfferedQos:
+    """What one publisher offers, as the graph reports it."""
+    reliable: bool
+    transient_local: bool
+
+
+def subscription_qos(topic: str, offered: list[OfferedQos]) -> SubscriptionQos | None:
+    """The QoS to record `topic` with, rosbag2's rule: reliable only if every publisher is
+    (a reliable reader cannot match a best-effort writer), transient local only if every
+    publisher is. None when the publishers are not known yet and the topic needs them."""
+    if topic in EVENT_TOPICS and not offered:
+        return SubscriptionQos(reliable=True, transient_local=False)
+    if topic in LATCHED_TOPICS and not offered:
+        return SubscriptionQos(reliable=True, transient_local=True)
+    if not offered:
+        return None
+    return SubscriptionQos(reliable=all(q.reliable for q in offered),
+                           transient_local=all(q.transient_local for q in offered))
+
+
+def qos_metadata(offered: list[OfferedQos], depth: int = 10) -> str:
+    """The channel's `offered_qos_profiles`, in the YAML rosbag2 writes, so `ros2 bag play`
+    republishes each topic with its original QoS."""
+    entries = []
+    for q in offered:
+        entries.append(
+            f'- history: keep_last\n  depth: {depth}\n'
+            f'  reliability: {"reliable" if q.reliable else "best_effort"}\n'
+            f'  durability: {"transient_local" if q.transient_local else "volatile"}\n'
+            '  deadline:\n    sec: 9223372036\n    nsec: 854775807\n'
+            '  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n'
+            '  liveliness: automatic\n'
+            '  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n'
+            '  avoid_ros_namespace_conventions: false')
+    return '\n'.join(entries) if entries else ''
