@@ -2,11 +2,22 @@
 # Print the path of a trained checkpoint that fits the current lexicon (last line of output):
 # the given one, else the shipped models/default.pt, else runs/default/checkpoint.pt, trained
 # here with the default preset if none fits. Builds the dataset first if it is missing.
+# The live node reads the weights exported beside it (CHECKPOINT with .npz, grounding_lab.numpy_net);
+# they are (re)written here when missing or older than the checkpoint.
 #   scripts/ensure_model.sh [CHECKPOINT]
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then
+  sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0
+fi
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 [[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh >&2
+export_if_stale() {
+  local npz="${1%.*}.npz"
+  if [[ ! -f "$npz" || "$npz" -ot "$1" ]]; then
+    "$ROOT/.venv/bin/python" -m grounding_lab.checkpoint export "$1" >&2
+  fi
+}
 fits() {
   "$ROOT/.venv/bin/python" - "$1" <<'PY'
 import sys
@@ -22,9 +33,10 @@ PY
 candidates=("${1:-}" "$ROOT/models/default.pt" "$ROOT/runs/default/checkpoint.pt")
 for candidate in "${candidates[@]}"; do
   if [[ -n "$candidate" && -f "$candidate" ]] && fits "$candidate"; then
-    echo "$candidate"; exit 0
+    export_if_stale "$candidate"; echo "$candidate"; exit 0
   fi
 done
 echo "ensure_model: training the default preset (25 seeds) into runs/default" >&2
 "$ROOT/.venv/bin/grounding_train" --preset default --seeds 25 --out "$ROOT/runs/default" >&2
+export_if_stale "$ROOT/runs/default/checkpoint.pt"
 echo "$ROOT/runs/default/checkpoint.pt"

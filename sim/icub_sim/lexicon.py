@@ -5,6 +5,7 @@ names the entry it rejects, so a typo in the file is found at load time.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from dataclasses import dataclass
@@ -92,6 +93,12 @@ class Lexicon:
             if action.tool == tool_name.upper():
                 return action
         raise KeyError(f'no action uses tool {tool_name!r}')
+
+
+def lexicon_digest(raw: dict) -> str:
+    """sha256 of the lexicon's canonical JSON: which lexicon a data set or a network was made for."""
+    canonical = json.dumps(raw, sort_keys=True, separators=(',', ':'))
+    return hashlib.sha256(canonical.encode()).hexdigest()
 
 
 def repo_root() -> Path:

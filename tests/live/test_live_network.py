@@ -17,6 +17,8 @@ def live():
 
 
 def test_numpy_step_equals_the_torch_network(live):
+    from grounding_lab import checkpoint       # torch, here only: the node itself never imports it
+    torch_net, _, _, _ = checkpoint.load(default_checkpoint())
     rng = np.random.default_rng(0)
     command = VerbalCommand('USE', 'KNIFE')
     execution = live.start(command, DATASET['features']['KNIFE'])
@@ -25,8 +27,8 @@ def test_numpy_step_equals_the_torch_network(live):
         state = execution.state.copy()
         setpoint = live.advance(execution, joints)
         onehot = lambda words, w: np.eye(len(words))[list(words).index(w)]
-        out, _ = live.net.step(onehot(live.action_words, 'USE'), live.normalise(joints),
-                               onehot(live.object_words, 'KNIFE'), np.asarray(DATASET['features']['KNIFE']), state)
+        out, _ = torch_net.step(onehot(live.action_words, 'USE'), live.normalise(joints),
+                                onehot(live.object_words, 'KNIFE'), np.asarray(DATASET['features']['KNIFE']), state)
         assert np.allclose(setpoint, live.denormalise(out.numpy()[26:33]), atol=1e-9)
         joints = setpoint + rng.normal(0, 0.01, 7)
 

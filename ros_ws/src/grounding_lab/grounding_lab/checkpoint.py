@@ -1,27 +1,33 @@
 """A run's file holds every seed's weights after every stage plus what is needed to use them:
-the config, the lexicon (and its hash) and the normalisation limits (Eq. 4/5)."""
+the config, the lexicon (and its hash) and the normalisation limits (Eq. 4/5).
+
+Beside each checkpoint lies its export for the live node (numpy_net.py, no torch): every
+seed's stage-III weights as .npz (and which is best), written by `save` and by
+
+    python -m grounding_lab.checkpoint export CHECKPOINT [--stage K] [--out FILE]
+"""
+import argparse
 from pathlib import Path
 
 import numpy as np
 import torch
+from icub_sim.lexicon import lexicon_digest
 
+from . import numpy_net
 from .config import Config
 from .model import JordanNet
-from .synthetic import lexicon_sha256
+from .numpy_net import CheckpointError  # noqa: F401  (one error class for both file kinds)
 
 FORMAT = "grounding-net-checkpoint"
 VERSION = 1
 
 
-class CheckpointError(RuntimeError):
-    """A checkpoint is missing, unreadable, of another kind, or made for another lexicon."""
-
-
 def save(path, config, dataset, lower, upper, stages, seeds, best_seed=None, extra=None):
-    """stages: list of dicts with w_in (S,57,H), w_out (S,H+1,49) and per-seed stats."""
+    """stages: list of dicts with w_in (S,57,H), w_out (S,H+1,49) and per-seed stats.
+    Also writes the best seed's exported weights beside it (numpy_net.weights_path)."""
     blob = {
         "format": FORMAT, "version": VERSION, "config": config.to_dict(),
-        "lexicon": dataset["lexicon"], "lexicon_sha256": lexicon_sha256(dataset["lexicon"]),
+        "lexicon": dataset["lexicon"], "lexicon_sha256": lexicon_digest(dataset["lexicon"]),
         "action_words": dataset["action_words"], "object_words": dataset["object_words"],
         "features": dataset["features"],
         "normalisation": {"lower": list(map(float, lower)), "upper": list(map(float, upper)),
@@ -30,6 +36,7 @@ def save(path, config, dataset, lower, upper, stages, seeds, best_seed=None, ext
     }
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     torch.save(blob, path)
+    export_weights(path, blob=blob)
 
 
 def read(path, lexicon=None):
@@ -45,17 +52,15 @@ def read(path, lexicon=None):
         raise CheckpointError(f"checkpoint {path} is not a {FORMAT} file")
     if blob.get("version") != VERSION:
         raise CheckpointError(f"checkpoint {path} has version {blob.get('version')}, this code reads {VERSION}")
-    if lexicon is not None and blob["lexicon_sha256"] != lexicon_sha256(lexicon):
+    if lexicon is not None and blob["lexicon_sha256"] != lexicon_digest(lexicon):
         raise CheckpointError(f"checkpoint {path} was trained on another lexicon "
-                              f"(sha256 {blob['lexicon_sha256'][:12]}... != {lexicon_sha256(lexicon)[:12]}...); "
+                              f"(sha256 {blob['lexicon_sha256'][:12]}... != {lexicon_digest(lexicon)[:12]}...); "
                               "retrain it on this lexicon's dataset")
     return blob
 
 
-def load(path, seed="best", stage=3, lexicon=None):
-    """One seed's network after `stage` -> (net, config, lexicon, normalisation dict).
-    seed: "best" (highest closed-loop accuracy, chosen by grounding_evaluate/train) or a seed number."""
-    blob = read(path, lexicon)
+def seed_weights(blob, path, seed="best", stage=3):
+    """(seed number, w_in (57, H), w_out (H+1, 49)) of one seed after `stage`."""
     seeds = blob["seeds"]
     if seed == "best":
         seed = blob["best_seed"] if blob["best_seed"] is not None else seeds[0]
@@ -65,7 +70,47 @@ def load(path, seed="best", stage=3, lexicon=None):
         raise CheckpointError(f"checkpoint {path} holds stages 1..{len(blob['stages'])}, not {stage}")
     k = seeds.index(seed)
     st = blob["stages"][stage - 1]
-    net = JordanNet(st["w_in"][k], st["w_out"][k])
+    return seed, st["w_in"][k], st["w_out"][k]
+
+
+def load(path, seed="best", stage=3, lexicon=None):
+    """One seed's network after `stage` -> (net, config, lexicon, normalisation dict).
+    seed: "best" (highest closed-loop accuracy, chosen by grounding_evaluate/train) or a seed number."""
+    blob = read(path, lexicon)
+    _, w_in, w_out = seed_weights(blob, path, seed, stage)
     norm = dict(blob["normalisation"], lower=np.array(blob["normalisation"]["lower"]),
                 upper=np.array(blob["normalisation"]["upper"]))
-    return net, Config.from_dict(blob["config"]), blob["lexicon"], norm
+    return JordanNet(w_in, w_out), Config.from_dict(blob["config"]), blob["lexicon"], norm
+
+
+def export_weights(path, stage=3, out=None, blob=None):
+    """Write every seed's weights after `stage` for the live node (default: beside the
+    checkpoint, .npz); the live node picks the best seed or the one it is told."""
+    blob = read(path) if blob is None else blob
+    if not 1 <= stage <= len(blob["stages"]):
+        raise CheckpointError(f"checkpoint {path} holds stages 1..{len(blob['stages'])}, not {stage}")
+    st, n = blob["stages"][stage - 1], blob["normalisation"]
+    best = blob["best_seed"] if blob["best_seed"] is not None else blob["seeds"][0]
+    out = numpy_net.weights_path(path) if out is None else Path(out)
+    numpy_net.save(out, st["w_in"].double().numpy(), st["w_out"].double().numpy(), blob["seeds"], best, stage,
+                   np.array(n["lower"], float), np.array(n["upper"], float), blob["action_words"],
+                   blob["object_words"], blob["lexicon_sha256"])
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description="export a checkpoint's weights for the live node (numpy .npz)")
+    sub = p.add_subparsers(dest="command", required=True)
+    e = sub.add_parser("export", help="write CHECKPOINT's .npz beside it (or to --out)")
+    e.add_argument("checkpoint")
+    e.add_argument("--stage", type=int, default=3)
+    e.add_argument("--out", default=None)
+    a = p.parse_args(argv)
+    try:
+        print(export_weights(a.checkpoint, a.stage, a.out))
+    except CheckpointError as err:
+        raise SystemExit(f"export: {err}") from None
+
+
+if __name__ == "__main__":
+    main()

@@ -36,6 +36,10 @@ class Config:
     # motor output fed back (closed loop, as the robot runs), plus Gaussian input noise.
     closed_loop_training: bool = False
     proprio_noise: float = 0.0
+    # "Classic" Jordan training: the fed-back units (state, and the joints in closed loop) are
+    # plain inputs, so no gradient is carried back through them (one-step gradient, as Jordan
+    # 1986 trained). False: exact BPTT through all 12 steps. E.g. replace(config, classic_jordan=True).
+    classic_jordan: bool = False
     # Which sequences each stage trains on (by sequence stage) and which outputs carry an
     # error for a sequence of a given stage.
     stage_sets: tuple = ((1,), (2,), (2, 3))
@@ -47,6 +51,7 @@ class Config:
     abstract_word_target: str = "input"
     num_threads: int = 1                # 2 threads: +12% on an idle machine, 5-100x slower when the other core is busy
     dtype: str = "float32"            # float64 for exactness tests; float32 halves memory traffic
+    device: str = "cpu"                # "cuda": train on the GPU (torch BPTT there), when torch sees one
 
     def __post_init__(self):
         if self.normalisation not in ("urdf", "data"):
@@ -55,6 +60,8 @@ class Config:
             raise ValueError(f"abstract_word_target must be input/basic/both, not {self.abstract_word_target!r}")
         if self.optimizer not in ("momentum", "adam"):
             raise ValueError(f"optimizer must be 'momentum' or 'adam', not {self.optimizer!r}")
+        if self.device not in ("cpu", "cuda"):
+            raise ValueError(f"device must be 'cpu' or 'cuda', not {self.device!r}")
         if self.dtype not in ("float64", "float32"):
             raise ValueError(f"dtype must be float64 or float32, not {self.dtype!r}")
         for groups in self.trained_outputs:

@@ -1,15 +1,16 @@
-"""Read dataset_v1.json (docs/dataset.md) and turn sequences into network tensors.
+"""Read dataset_v1.json (docs/dataset.md): the network's layout, the checks, the encodings.
+
+Torch-free, so the live node can use it; patterns.py turns sequences into training tensors.
 
 Layouts (fixed by the paper, Sect. 4.2.1):
   input  = action word 14 | joints 7 | object word 12 | features 16 | state 7  (+ bias)
   output = action word 14 | object word 12 | joints 7 | features 16
 """
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
+from icub_sim.normalisation import NormalisationRange
 
 N_ACTION, N_JOINT, N_OBJECT, N_FEATURE = 14, 7, 12, 16
 IN_ACTION = slice(0, 14)
@@ -69,12 +70,17 @@ def normalisation_limits(dataset, config):
     return centre - half, centre + half
 
 
+def normalisation_range(lower, upper, preset="limits"):
+    """Eq. 4/5 for these limits; icub_sim.normalisation holds the one implementation."""
+    return NormalisationRange(preset, tuple(map(float, lower)), tuple(map(float, upper)))
+
+
 def normalise(q_rad, lower, upper):
-    return (np.asarray(q_rad, float) - lower) / (upper - lower)
+    return normalisation_range(lower, upper).normalise(q_rad)
 
 
 def denormalise(q_norm, lower, upper):
-    return lower + np.asarray(q_norm, float) * (upper - lower)
+    return normalisation_range(lower, upper).denormalise(q_norm)
 
 
 def one_hot(words, word):
@@ -106,42 +112,6 @@ def action_word_target(dataset, seq, config):
     return basic if config.abstract_word_target == "basic" else basic + one_hot(words, seq["action_word"])
 
 
-@dataclass
-class Patterns:
-    """N sequences as tensors; names/actions/tools/iterative/stage describe each row."""
-    static: torch.Tensor    # (N, 57) words + features + bias
-    joints: torch.Tensor    # (N, 13, 7) normalised joint rows 0..12
-    targets: torch.Tensor   # (N, 49) non-motor targets (constant over time)
-    mask: torch.Tensor      # (N, 49) 1 where the output carries an error
-    names: list
-    actions: list
-    tools: list
-    iterative: list
-    stage: list
-
-
-def build_patterns(dataset, sequences, config, lower, upper):
-    dtype = getattr(torch, config.dtype)
-    static, joints, targets, mask = [], [], [], []
-    for s in sequences:
-        static.append(input_vector(dataset, s["action_word"], s["object_word"], s["tool"]))
-        joints.append(normalise(s["joints_rad"], lower, upper))
-        t = np.zeros(N_OUT)
-        t[OUT_SLICES["action"]] = action_word_target(dataset, s, config)
-        t[OUT_SLICES["object"]] = one_hot(dataset["object_words"], s["tool"]) if s["stage"] > 1 else 0.0
-        t[OUT_SLICES["features"]] = dataset["features"][s["tool"]]
-        targets.append(t)
-        m = np.zeros(N_OUT)
-        for group in config.trained_outputs[s["stage"] - 1]:
-            m[OUT_SLICES[group]] = 1.0
-        mask.append(m)
-    as_t = lambda a: torch.tensor(np.asarray(a), dtype=dtype)
-    return Patterns(as_t(static), as_t(joints), as_t(targets), as_t(mask),
-                    names=[command_name(s) for s in sequences], actions=[s["action"] for s in sequences],
-                    tools=[s["tool"] for s in sequences], iterative=[bool(s["iterative"]) for s in sequences],
-                    stage=[s["stage"] for s in sequences])
-
-
 def command_name(seq):
     if seq["action_word"] is None and seq["object_word"] is None:
         return f"(silent) sees {seq['tool']}"
@@ -150,3 +120,11 @@ def command_name(seq):
 
 def stage_sequences(dataset, stages):
     return [s for s in dataset["sequences"] if s["stage"] in stages]
+
+
+def __getattr__(name):
+    # Patterns and build_patterns moved to patterns.py (they need torch); old imports still work.
+    if name in ("Patterns", "build_patterns"):
+        from . import patterns
+        return getattr(patterns, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,19 +1,70 @@
-"""One seed's Jordan P-RNN (Sect. 4.2.1) as a stepping function, for the live node and tests.
+"""The Jordan P-RNN (Sect. 4.2.1): the one statement of what the network computes.
 
-Training runs all seeds at once in bptt.py on the same weight layout; this module is the
-plain, readable statement of what one step computes.
+`forward` is one step; `rollout` runs it for 12 steps over S seeds x N sequences, with
+the state units (and, in closed loop, the proprioception) fed back from the motor output.
+Both are plain differentiable torch: the reference trainer and the autograd baseline take
+their gradient through `rollout`, and the fast trainers (bptt.py, fused.py) are tested
+against it. The live node runs the same step in numpy (numpy_net.step, tested equal).
+JordanNet is one seed of it as a stepping module, for evaluation and tests.
 """
 import torch
 
-from .data import IN_ACTION, IN_FEATURES, IN_JOINTS, IN_OBJECT, IN_STATE, N_IN, OUT_JOINTS, STEPS
+from .data import IN_ACTION, IN_FEATURES, IN_JOINTS, IN_OBJECT, IN_STATE, N_IN, N_OUT, OUT_JOINTS, STEPS
+
+
+def forward(w_in, w_out, x):
+    """x (..., 56) -> (outputs (..., 49), hidden (..., H)); logistic units, bias rows last.
+    One seed's w_in (57, H), w_out (H+1, 49) with any x; or S seeds' (S, 57, H), (S, H+1, 49)
+    with x (S, N, 56)."""
+    hidden = torch.sigmoid(x @ w_in[..., :N_IN, :] + _bias_row(w_in))
+    outputs = torch.sigmoid(hidden @ w_out[..., :-1, :] + _bias_row(w_out))
+    return outputs, hidden
+
+
+def _bias_row(w):
+    # One seed's (in, out) weights: the row itself; (S, in, out): (S, 1, out), to broadcast over N.
+    return w[-1] if w.dim() == 2 else w[..., -1:, :]
+
+
+def rollout(w_in, w_out, static, joint_rows, closed_loop, noise=None, classic=False):
+    """S seeds x N sequences for STEPS steps -> (outputs (T, S, N, 49), hidden (T, S, N, H)).
+
+    w_in (S, 57, H), w_out (S, H+1, 49); static (N, 57): words, features, bias (joints and
+    state 0); joint_rows (N, 13, 7) normalised. Teacher forcing reads row t at step t; closed
+    loop reads row 0, then its own motor output. noise (T, S, N, 7) is added to the joints
+    read. classic: the fed-back units are plain inputs (Jordan's original training), so no
+    gradient flows back through them; otherwise the gradient runs through all 12 steps.
+    """
+    S, N = w_in.shape[0], static.shape[0]
+    x = static[:, :N_IN].expand(S, N, N_IN)
+    state = torch.full((S, N, 7), 0.5, dtype=w_in.dtype)
+    joints = joint_rows[:, 0].expand(S, N, 7)
+    outs, hids = [], []
+    for t in range(STEPS):
+        read = joints if noise is None else joints + noise[t]
+        x_t = torch.cat([x[..., :IN_JOINTS.start], read, x[..., IN_JOINTS.stop:IN_STATE.start], state], -1)
+        y, h = forward(w_in, w_out, x_t)
+        outs.append(y)
+        hids.append(h)
+        state = y[..., OUT_JOINTS]
+        if classic:
+            state = state.detach()
+        joints = state if closed_loop else joint_rows[:, t + 1].expand(S, N, 7)
+    return torch.stack(outs), torch.stack(hids)
+
+
+def check_shapes(w_in, w_out):
+    if w_in.shape[-2] != N_IN + 1 or w_out.shape[-1] != N_OUT or w_out.shape[-2] != w_in.shape[-1] + 1:
+        raise ValueError(f"weight shapes {tuple(w_in.shape)}, {tuple(w_out.shape)} do not fit the "
+                         f"{N_IN}-input, {N_OUT}-output Jordan net")
 
 
 class JordanNet(torch.nn.Module):
+    """One seed's weights as a module: `step` from the five input groups, `rollout` over time."""
+
     def __init__(self, w_in, w_out):
         super().__init__()
-        if w_in.shape[0] != N_IN + 1 or w_out.shape[1] != 49 or w_out.shape[0] != w_in.shape[1] + 1:
-            raise ValueError(f"weight shapes {tuple(w_in.shape)}, {tuple(w_out.shape)} do not fit the "
-                             f"{N_IN}-input, 49-output Jordan net")
+        check_shapes(w_in, w_out)
         self.w_in = torch.nn.Parameter(w_in.clone())
         self.w_out = torch.nn.Parameter(w_out.clone())
 
@@ -21,14 +72,8 @@ class JordanNet(torch.nn.Module):
     def hidden_size(self):
         return self.w_in.shape[1]
 
-    def initial_state(self, batch=()):
-        return torch.full((*batch, 7), 0.5, dtype=self.w_in.dtype)
-
     def forward(self, x):
-        """x (..., 56) -> (outputs (..., 49), hidden (..., H)); logistic units, bias rows last."""
-        hidden = torch.sigmoid(x @ self.w_in[:N_IN] + self.w_in[N_IN])
-        outputs = torch.sigmoid(hidden @ self.w_out[:-1] + self.w_out[-1])
-        return outputs, hidden
+        return forward(self.w_in, self.w_out, x)
 
     def step(self, action_word, joints, object_word, features, state):
         """One time step from its five input groups (14, 7, 12, 16, 7 values, joints
@@ -40,17 +85,15 @@ class JordanNet(torch.nn.Module):
         with torch.no_grad():
             return self(x)
 
-    def rollout(self, action_word, object_word, features, joints0, steps=STEPS, joint_rows=None):
-        """Closed loop from joints0 (its own motor output becomes the next proprioception),
-        or teacher forced when joint_rows (steps, 7) is given. Returns (outputs, hidden)
-        stacked over time: (steps, 49), (steps, H)."""
-        state, joints = self.initial_state(), torch.as_tensor(joints0, dtype=self.w_in.dtype)
-        outs, hids = [], []
-        for t in range(steps):
-            if joint_rows is not None:
-                joints = torch.as_tensor(joint_rows[t], dtype=self.w_in.dtype)
-            y, h = self.step(action_word, joints, object_word, features, state)
-            outs.append(y)
-            hids.append(h)
-            state = joints = y[OUT_JOINTS]
-        return torch.stack(outs), torch.stack(hids)
+    def rollout(self, action_word, object_word, features, joints0):
+        """Closed loop from joints0 (its own motor output becomes the next proprioception).
+        Returns (outputs, hidden) stacked over time: (12, 49), (12, H)."""
+        as_t = lambda v: torch.as_tensor(v, dtype=self.w_in.dtype)
+        static = torch.zeros(1, N_IN + 1, dtype=self.w_in.dtype)
+        static[0, IN_ACTION], static[0, IN_OBJECT], static[0, IN_FEATURES] = \
+            as_t(action_word), as_t(object_word), as_t(features)
+        static[0, N_IN] = 1.0
+        with torch.no_grad():
+            y, h = rollout(self.w_in[None], self.w_out[None], static,
+                           as_t(joints0).expand(1, STEPS + 1, 7), closed_loop=True)
+        return y[:, 0, 0], h[:, 0, 0]

@@ -1,10 +1,13 @@
-"""A plain one-seed trainer with autograd: the specification the vectorised trainer must match.
+"""A plain one-seed trainer: the specification the fast trainers must match.
 
-Slow on purpose: one seed, a Python loop over time, torch autograd for the gradient.
+Slow on purpose and independent of them: model.rollout for the forward, torch autograd for
+the gradient, torch.optim for the update (the fast trainers write theirs by hand, so a
+mistake in either formula shows as a mismatch in tests/grounding_lab/test_bptt.py).
 """
 import torch
 
-from .data import IN_STATE, OUT_JOINTS, STEPS
+from . import model
+from .data import OUT_JOINTS, STEPS
 from .model import JordanNet
 from .seed import init_weights
 
@@ -14,35 +17,28 @@ def sequence_loss(net, patterns, config):
     N = patterns.static.shape[0]
     weight = torch.ones(49, dtype=net.w_in.dtype)
     weight[OUT_JOINTS] = config.motor_loss_weight
-    state = torch.full((N, 7), 0.5, dtype=net.w_in.dtype)
-    joints = patterns.joints[:, 0]
-    loss = sq_all = sq_motor = 0.0
-    for t in range(STEPS):
-        x = patterns.static[:, :-1].clone()
-        x[:, 14:21] = joints
-        x[:, IN_STATE] = state
-        y, _ = net(x)
-        target = patterns.targets.clone()
-        target[:, OUT_JOINTS] = patterns.joints[:, t + 1]
-        sq = (y - target) ** 2 * patterns.mask
-        loss = loss + 0.5 * (sq * weight).sum() / N
-        sq_all = sq_all + sq.sum()
-        sq_motor = sq_motor + sq[:, OUT_JOINTS].sum()
-        state = y[:, OUT_JOINTS]
-        joints = state if config.closed_loop_training else patterns.joints[:, t + 1]
-    mse_all = sq_all / (STEPS * patterns.mask.sum())
-    mse_motor = sq_motor / (STEPS * patterns.mask[:, OUT_JOINTS].sum())
+    y, _ = model.rollout(net.w_in[None], net.w_out[None], patterns.static, patterns.joints,
+                         config.closed_loop_training, classic=config.classic_jordan)
+    target = patterns.targets.expand(STEPS, N, 49).clone()
+    target[..., OUT_JOINTS] = patterns.joints[:, 1:STEPS + 1].transpose(0, 1)
+    sq = (y[:, 0] - target) ** 2 * patterns.mask
+    loss = 0.5 * (sq * weight).sum() / N
+    mse_all = sq.sum() / (STEPS * patterns.mask.sum())
+    mse_motor = sq[..., OUT_JOINTS].sum() / (STEPS * patterns.mask[:, OUT_JOINTS].sum())
     return loss, mse_all, mse_motor
+
+
+def optimiser(params, config):
+    if config.optimizer == "momentum":
+        return torch.optim.SGD(params, lr=config.learning_rate, momentum=config.momentum)
+    return torch.optim.Adam(params, lr=config.learning_rate, betas=config.adam_betas, eps=1e-8)
 
 
 def train_one_seed(seed, patterns, config, max_epochs):
     """Same algorithm as trainer.train_stage for a single seed (no proprioceptive noise)."""
     w_in, w_out = init_weights([seed], config.hidden, config.init_range, torch.float64)
     net = JordanNet(w_in[0], w_out[0])
-    params = [net.w_in, net.w_out]
-    velocity = [torch.zeros_like(p) for p in params]
-    m = [torch.zeros_like(p) for p in params]
-    v = [torch.zeros_like(p) for p in params]
+    opt = optimiser(net.parameters(), config)
     for epoch in range(max_epochs + 1):
         loss, mse_all, mse_motor = sequence_loss(net, patterns, config)
         done = mse_all <= config.mse_threshold
@@ -50,15 +46,6 @@ def train_one_seed(seed, patterns, config, max_epochs):
             done = done and mse_motor <= config.motor_mse_threshold
         if done or epoch == max_epochs:
             return net, epoch
-        grads = torch.autograd.grad(loss, params)
-        with torch.no_grad():
-            for i, (p, g) in enumerate(zip(params, grads)):
-                if config.optimizer == "momentum":
-                    velocity[i] = config.momentum * velocity[i] - config.learning_rate * g
-                    p += velocity[i]
-                else:
-                    b1, b2 = config.adam_betas
-                    k = epoch + 1
-                    m[i] = b1 * m[i] + (1 - b1) * g
-                    v[i] = b2 * v[i] + (1 - b2) * g * g
-                    p -= config.learning_rate * (m[i] / (1 - b1 ** k)) / ((v[i] / (1 - b2 ** k)).sqrt() + 1e-8)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()

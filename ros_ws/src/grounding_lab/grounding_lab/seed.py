@@ -1,15 +1,9 @@
-"""The one place that turns a seed number into random numbers."""
-import random
+"""Seeds for training: weight initialisation and the proprioceptive-noise stream.
 
-import numpy as np
+Both come from private torch generators, so no global random state is read or changed.
+(synthetic.py draws its fixed joint map from its own numpy generator, seed 0.)
+"""
 import torch
-
-
-def set_seed(seed):
-    """Seed the global generators (numpy, random, torch) for code that uses them."""
-    random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
 
 
 def generator(seed):

@@ -6,11 +6,12 @@ Table 1 displacement through a fixed linear map (rad per metre), so actions alon
 same Cartesian axis differ only in amplitude, as the real ones do.
 """
 import argparse
-import hashlib
 import json
 from pathlib import Path
 
 import numpy as np
+from icub_sim.features import feature_table
+from icub_sim.lexicon import lexicon_digest, parse_lexicon
 
 URDF_LOWER = [-1.667, 0.0, -0.646, 0.262, -1.047, -1.396, -0.349]
 URDF_UPPER = [0.175, 2.806, 1.396, 1.85, 1.047, 0.436, 0.436]
@@ -18,19 +19,6 @@ JOINT_NAMES = ["r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow
                "r_wrist_prosup", "r_wrist_pitch", "r_wrist_yaw"]
 HOME_RAD = np.array([-0.6, 0.5, 0.2, 1.0, 0.0, -0.4, 0.0])
 STEPS = 12
-
-
-def lexicon_sha256(lexicon):
-    canonical = json.dumps(lexicon, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canonical.encode()).hexdigest()
-
-
-def tool_features(lexicon, tool):
-    m = np.zeros(16)
-    m[0] = 1.0 if tool["size"] == "big" else 0.0
-    m[1:4] = lexicon["colours"][tool["colour"]]["code"]
-    m[4 + lexicon["shapes"].index(tool["shape"])] = 1.0
-    return m.tolist()
 
 
 def action_trajectory(lexicon, action, rad_per_metre):
@@ -45,8 +33,7 @@ def make_dataset(lexicon):
     rng = np.random.default_rng(0)
     rad_per_metre = rng.normal(0.0, 4.0, size=(7, 3))
     lower, upper = np.array(URDF_LOWER), np.array(URDF_UPPER)
-    tools = {t["name"]: t for t in lexicon["tools"]}
-    features = {name: tool_features(lexicon, t) for name, t in tools.items()}
+    features = {name: f.tolist() for name, f in feature_table(parse_lexicon(lexicon)).items()}
     sequences = []
     for stage in (1, 2, 3):
         for action in lexicon["actions"]:
@@ -62,7 +49,7 @@ def make_dataset(lexicon):
             })
     return {
         "format": "icub-grounding-dataset", "version": 1,
-        "lexicon": lexicon, "lexicon_sha256": lexicon_sha256(lexicon),
+        "lexicon": lexicon, "lexicon_sha256": lexicon_digest(lexicon),
         "steps": STEPS, "joint_names": JOINT_NAMES,
         "normalisation": {"preset": "paper", "lower": URDF_LOWER, "upper": URDF_UPPER},
         "action_words": [a["name"] for a in lexicon["actions"]] + list(lexicon["abstract_words"]),

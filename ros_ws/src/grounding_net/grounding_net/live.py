@@ -11,22 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from grounding_lab import checkpoint, dtw
-from grounding_lab.data import OUT_SLICES, STEPS
+from grounding_lab import dtw, numpy_net
+from grounding_lab.data import OUT_SLICES, STEPS, normalisation_range, one_hot
+from grounding_lab.numpy_net import CheckpointError  # noqa: F401  (the node reports it)
 from .verbal_command import VerbalCommand
 
 GRIP_FOR_SIZE = {True: 'power', False: 'precision'}  # paper Sect. 4.2.2: big tools, power grasp
-
-
-def _logistic(x):
-    return 1.0 / (1.0 + np.exp(-x))
-
-
-def one_hot(words, word: str | None) -> np.ndarray:
-    vector = np.zeros(len(words))
-    if word is not None:
-        vector[list(words).index(word)] = 1.0
-    return vector
 
 
 @dataclass
@@ -34,6 +24,7 @@ class Execution:
     """One accepted command on its way through the network's time steps."""
     command: VerbalCommand
     features: np.ndarray
+    text: str = ''               # the command as the user sent it (bounded), for its statuses
     steps: int = STEPS
     step: int = 0
     state: np.ndarray | None = None
@@ -51,39 +42,39 @@ class Execution:
 
 
 class LiveNetwork:
-    def __init__(self, net, lower, upper, action_words, object_words, references: dict, home):
-        self.net = net
-        # The same weights as numpy arrays: a live step is two small products, and torch's
-        # per-call overhead would be most of its time.
-        self.w_in = net.w_in.detach().numpy().astype(float)     # input layer, bias row last
-        self.w_out = net.w_out.detach().numpy().astype(float)   # hidden to output, bias row last
+    def __init__(self, net: numpy_net.ExportedNet, action_words, object_words, references: dict, home):
+        self.net = net        # the checkpoint's exported weights, stepped in numpy (no torch)
         self.home = np.asarray(home, dtype=float)
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
+        self.range = normalisation_range(net.lower, net.upper)   # Eq. 4/5, the checkpoint's limits
         self.action_words = tuple(action_words)
         self.object_words = tuple(object_words)
         self.references = {name: np.asarray(q, dtype=float) for name, q in references.items()}
 
     @classmethod
     def from_files(cls, checkpoint_path, dataset: dict, seed='best') -> 'LiveNetwork':
-        """CheckpointError if the checkpoint is missing, corrupt or from another lexicon."""
-        net, _config, _lexicon, norm = checkpoint.load(checkpoint_path, seed=seed, lexicon=dataset['lexicon'])
+        """CheckpointError if the checkpoint or its exported weights (the .npz beside it,
+        grounding_lab.numpy_net) are missing, corrupt or from another lexicon. The export
+        holds every seed after stage III; `seed` is 'best' or a seed number."""
+        net = numpy_net.load(checkpoint_path, seed, lexicon_sha256=dataset['lexicon_sha256'])
         references = {s['action']: s['joints_rad'] for s in dataset['sequences'] if s['stage'] == 2}
         # Every recorded action starts and ends here; the robot goes back to it after a command.
         home = np.mean([q[0] for q in references.values()], axis=0)
-        return cls(net, norm['lower'], norm['upper'], dataset['action_words'], dataset['object_words'],
-                   references, home)
+        return cls(net, dataset['action_words'], dataset['object_words'], references, home)
 
     # --- Eq. 4 and 5 ----------------------------------------------------------------------
     def normalise(self, joints_rad) -> np.ndarray:
-        return (np.asarray(joints_rad, dtype=float) - self.lower) / (self.upper - self.lower)
+        return self.range.normalise(joints_rad)
 
     def denormalise(self, joints_norm) -> np.ndarray:
-        return self.lower + np.asarray(joints_norm, dtype=float) * (self.upper - self.lower)
+        return self.range.denormalise(joints_norm)
 
     # --- stepping ------------------------------------------------------------------------
-    def start(self, command: VerbalCommand, features) -> Execution:
-        return Execution(command, np.asarray(features, dtype=float).copy(), state=np.full(7, 0.5))
+    @property
+    def feature_count(self) -> int:
+        return OUT_SLICES['features'].stop - OUT_SLICES['features'].start
+
+    def start(self, command: VerbalCommand, features, text: str = '') -> Execution:
+        return Execution(command, np.asarray(features, dtype=float).copy(), text, state=np.full(7, 0.5))
 
     def advance(self, execution: Execution, measured_rad) -> np.ndarray:
         """Record the measured joints, run one network step, return the next set-point (rad)."""
@@ -91,8 +82,8 @@ class LiveNetwork:
         inputs = np.concatenate([
             one_hot(self.action_words, execution.command.action_word), self.normalise(measured_rad),
             one_hot(self.object_words, execution.command.object_word), execution.features,
-            execution.state, [1.0]])
-        outputs = _logistic(_logistic(inputs @ self.w_in) @ self.w_out[:-1] + self.w_out[-1])
+            execution.state])
+        outputs, _hidden = self.net.step(inputs)
         motor = outputs[OUT_SLICES['joints']]
         execution.state = motor.copy()
         execution.outputs.append(outputs)

@@ -1,0 +1,105 @@
+"""One step of the Jordan P-RNN in numpy, from weights exported beside the checkpoint.
+
+The live node drives the robot with this, importing no torch: a step is two small
+products, and torch's import time and per-call overhead would be most of its cost.
+`checkpoint.export_weights` writes the file (models/default.npz beside models/default.pt);
+tests/grounding_lab/test_numpy_net.py proves `step` equals model.py's torch forward.
+"""
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .data import N_IN, N_OUT
+
+FORMAT = "grounding-net-weights"
+VERSION = 1
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint or its exported weights are missing, unreadable, of another kind, or made
+    for another lexicon."""
+
+
+def logistic(x):
+    return 1.0 / (1.0 + np.exp(-x))
+
+
+def step(w_in, w_out, x):
+    """x (..., 56) -> (outputs (..., 49), hidden (..., H)): logistic units, bias rows last.
+    The same sum as model.forward."""
+    hidden = logistic(x @ w_in[:N_IN] + w_in[N_IN])
+    return logistic(hidden @ w_out[:-1] + w_out[-1]), hidden
+
+
+@dataclass(frozen=True)
+class ExportedNet:
+    """One seed's weights and what the live node needs to use them."""
+    w_in: np.ndarray            # (57, H) input + bias -> hidden
+    w_out: np.ndarray           # (H + 1, 49) hidden + bias -> outputs
+    lower: np.ndarray           # (7,) Eq. 4/5 limits, radians
+    upper: np.ndarray
+    action_words: tuple
+    object_words: tuple
+    lexicon_sha256: str
+    seed: int
+    stage: int
+
+    def step(self, x):
+        return step(self.w_in, self.w_out, x)
+
+
+def weights_path(checkpoint_path) -> Path:
+    """Where the exported weights of a checkpoint lie: same name, .npz."""
+    return Path(checkpoint_path).with_suffix(".npz")
+
+
+def save(path, w_in, w_out, seeds, best_seed, stage, lower, upper, action_words, object_words, lexicon_sha256):
+    """Every seed's weights after one stage: w_in (S, 57, H), w_out (S, H+1, 49)."""
+    np.savez(path, format=FORMAT, version=VERSION, w_in=w_in, w_out=w_out, seeds=np.asarray(seeds, int),
+             best_seed=int(best_seed), stage=int(stage), lower=lower, upper=upper,
+             action_words=np.array(action_words), object_words=np.array(object_words),
+             lexicon_sha256=lexicon_sha256)
+
+
+def load(path, seed="best", lexicon_sha256=None) -> ExportedNet:
+    """One seed from the exported weights of a checkpoint (a path ending .pt: the .npz beside
+    it) or an .npz. lexicon_sha256: if given, the weights must be for that lexicon."""
+    path = Path(path)
+    npz = weights_path(path)
+    if not npz.is_file():
+        if not path.is_file():
+            raise CheckpointError(f"checkpoint {path} does not exist")
+        if path.suffix != ".npz" and not zipfile.is_zipfile(path):
+            raise CheckpointError(f"checkpoint {path} is corrupt or not a torch file")
+        raise CheckpointError(f"checkpoint {path} has no exported weights {npz}; write them with "
+                              f"python -m grounding_lab.checkpoint export {path}")
+    try:
+        with np.load(npz, allow_pickle=False) as f:
+            if str(f["format"]) != FORMAT:
+                raise CheckpointError(f"{npz} is not a {FORMAT} file")
+            if int(f["version"]) != VERSION:
+                raise CheckpointError(f"{npz} has version {int(f['version'])}, this code reads {VERSION}")
+            seeds = f["seeds"].tolist()
+            seed = int(f["best_seed"]) if seed == "best" else seed
+            if seed not in seeds:
+                raise CheckpointError(f"{npz} holds seeds {seeds[0]}..{seeds[-1]}, not {seed}")
+            k = seeds.index(seed)
+            net = ExportedNet(f["w_in"][k].astype(float), f["w_out"][k].astype(float), f["lower"].astype(float),
+                              f["upper"].astype(float), tuple(f["action_words"].tolist()),
+                              tuple(f["object_words"].tolist()), str(f["lexicon_sha256"]), int(seed),
+                              int(f["stage"]))
+    except (OSError, ValueError, KeyError, IndexError, zipfile.BadZipFile) as e:
+        raise CheckpointError(f"{npz} is corrupt or not an exported-weights file: {type(e).__name__}: {e}") from e
+    H = net.w_in.shape[1]
+    if net.w_in.shape != (N_IN + 1, H) or net.w_out.shape != (H + 1, N_OUT):
+        raise CheckpointError(f"{npz}: weight shapes {net.w_in.shape}, {net.w_out.shape} do not fit the "
+                              f"{N_IN}-input, {N_OUT}-output Jordan net")
+    if lexicon_sha256 is not None and net.lexicon_sha256 != lexicon_sha256:
+        raise CheckpointError(f"checkpoint {path} was trained on another lexicon (sha256 "
+                              f"{net.lexicon_sha256[:12]}... != {lexicon_sha256[:12]}...); retrain it on this "
+                              "lexicon's dataset")
+    return net
