@@ -43,7 +43,7 @@ else
 import importlib, sys
 for mod in ["rclpy", "sensor_msgs.msg", "geometry_msgs.msg", "std_msgs.msg", "pybullet", "icub_models",
             "numpy", "cv2", "torch", "scipy", "matplotlib", "dtaidistance", "tqdm", "pytest",
-            "icub_sim", *sys.argv[1:]]:
+            "aiohttp", "playwright.sync_api", "icub_sim", *sys.argv[1:]]:
     importlib.import_module(mod)
 PY
   echo "$want" > "$stamp"
@@ -59,4 +59,16 @@ else
   pip_in "$COLCON_VENV" install --quiet "$colcon_want"
   "$COLCON_VENV/bin/colcon" --help >/dev/null
   echo "$colcon_want" > "$colcon_stamp"
+fi
+
+# The viewer's browser tests drive Debian's headless Chromium through playwright (pinned in
+# requirements.txt). `playwright install` is never run: its download site is not reachable.
+if [[ ! -x /usr/bin/chromium ]]; then
+  echo "setup: installing chromium from Debian's packages (the viewer's browser tests use it)"
+  sudo=()
+  [[ "$(id -u)" -eq 0 ]] || sudo=(sudo -n)
+  if ! { "${sudo[@]}" apt-get update -qq \
+         && "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }; then
+    echo "setup: could not install chromium (needs root); the viewer's browser tests will fail" >&2
+  fi
 fi

@@ -10,21 +10,19 @@ remapping (`--ros-args -r icub/joint_states:=...`) apply.
 from __future__ import annotations
 
 import json
-import sys
+from collections import Counter
 
 import cv2
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from icub_ros import qos
+from icub_ros import params, paths, qos
 from icub_ros.images import ImageConversionError, image_to_rgb
 from icub_ros.stamps import stamp_seconds
-from icub_sim.lexicon import load_lexicon, repo_root
+from icub_ros.node_main import StartupError, main_for
+from icub_sim.lexicon import load_lexicon
 
 from .protocol import Request
 from .server import ServerStartError, ViewerServer
@@ -39,20 +37,22 @@ WARN_PERIOD_S = 5.0
 class ViewerNode(Node):
     def __init__(self):
         super().__init__('icub_viewer')
-        host = self._param('host', '127.0.0.1', 'address the page is served on; loopback unless you '
-                           'name another (anyone who reaches it can command the robot)')
-        port = self._param('port', 8080, 'TCP port of the page; 0 picks a free one (the URL is logged)')
-        window_s = self._param('window_s', 10.0, 'seconds of joint history in the plots')
-        plot_rate = self._param('plot_rate', 20.0, 'joint samples per second sent to the page')
-        self.jpeg_quality = self._param('jpeg_quality', 80, 'JPEG quality of the pushed frames (1-100)')
-        dataset = self._param('dataset', str(repo_root() / 'data' / 'dataset_v1.json'),
-                              'data set with the trained trajectories drawn after a command')
-        if not (0 <= port <= 65535 and window_s > 0 and plot_rate > 0 and 1 <= self.jpeg_quality <= 100):
-            raise ValueError(f'bad parameters: port {port} (0-65535), window_s {window_s} (> 0), '
-                             f'plot_rate {plot_rate} (> 0), jpeg_quality {self.jpeg_quality} (1-100)')
+        declare = lambda name, default, text, **limits: params.declare(self, name, default, text, **limits)  # noqa: E731
+        host = declare('host', '127.0.0.1', 'address the page is served on; loopback unless you name '
+                       'another (anyone who reaches it can command the robot)')
+        port = declare('port', 8080, 'TCP port of the page; 0 picks a free one (the URL is logged)',
+                       minimum=0, maximum=65535)
+        window_s = declare('window_s', 10.0, 'seconds of joint history in the plots', minimum=0.5, maximum=600.0)
+        plot_rate = declare('plot_rate', 20.0, 'joint samples per second sent to the page',
+                            minimum=1.0, maximum=200.0)
+        self.jpeg_quality = declare('jpeg_quality', 80, 'JPEG quality of the pushed frames',
+                                    minimum=1, maximum=100)
+        dataset = declare('dataset', str(paths.share_file('grounding_net', paths.DATASET)),
+                          'data set with the trained trajectories drawn after a command')
         self.trained = self._trained(dataset)
         self.joints = JointSampler(plot_rate, window_s)
         self.statuses = StatusLog()
+        self.heard = Counter()  # messages per stream since the last rates report
         self._warned_at: dict[str, float] = {}
 
         self.command_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
@@ -74,12 +74,11 @@ class ViewerNode(Node):
         self.create_subscription(JointState, 'icub/right_arm/command', self.on_command_sent, command)
         self.create_subscription(JointState, 'icub/head/command', self.on_command_sent, command)
         self.create_subscription(String, 'grounding/status', self.on_status, qos.STATUS)
+        self.rates_period = 2.0
+        self.create_timer(self.rates_period, self.report_rates)
         if host not in LOOPBACK:
             self.get_logger().warning(f'serving on {host}: anyone who can reach it can command the robot')
         self.get_logger().info(f'viewer at {url}')
-
-    def _param(self, name: str, default, description: str):
-        return self.declare_parameter(name, default, ParameterDescriptor(description=description)).value
 
     def _trained(self, path: str) -> dict:
         try:
@@ -89,14 +88,22 @@ class ViewerNode(Node):
             self.get_logger().error(f'no trained trajectories from {path}: {err}')
             return {}
 
+    def report_rates(self) -> None:
+        # What the node hears, so a tab can tell a slow stream from a slow page.
+        self.server.offer_json('rates', {'type': 'rates', **{
+            name: round(count / self.rates_period, 1) for name, count in self.heard.items()}})
+        self.heard.clear()
+
     # --- pictures: encoded only while a tab is open --------------------------------------
     def on_camera(self, msg: Image) -> None:
+        self.heard['camera_hz'] += 1
         if self.server.clients:
             rgb = self._rgb(msg, 'camera')
             if rgb is not None:
                 self.server.offer('camera', CAMERA + self._jpeg(rgb))
 
     def on_segmented(self, msg: Image) -> None:
+        self.heard['segmented_hz'] += 1
         if self.server.clients:
             rgb = self._rgb(msg, 'segmented')
             if rgb is not None:
@@ -137,6 +144,7 @@ class ViewerNode(Node):
             self.server.offer_json('trajectory', trajectory)
 
     def on_joint_states(self, msg: JointState) -> None:
+        self.heard['joint_states_hz'] += 1
         row = self.joints.measure(stamp_seconds(msg.header.stamp), msg.name, msg.position)
         if row is not None:
             self.server.offer_row(row)
@@ -170,18 +178,11 @@ class ViewerNode(Node):
         return super().destroy_node()
 
 
-def main(args=None):
-    rclpy.init(args=args)
+def start_viewer() -> ViewerNode:
     try:
-        node = ViewerNode()
-    except (ServerStartError, ValueError) as err:
-        rclpy.logging.get_logger('icub_viewer').fatal(f'cannot start: {err}')
-        rclpy.try_shutdown()
-        sys.exit(1)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        return ViewerNode()
+    except ServerStartError as err:
+        raise StartupError(str(err)) from None
+
+
+main = main_for(start_viewer, 'icub_viewer')

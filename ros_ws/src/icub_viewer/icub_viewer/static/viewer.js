@@ -125,6 +125,7 @@ const handlers = {
     if (drop) state.rows.splice(0, drop);
   },
   outline(m) { state.outline = m; },
+  rates(m) { state.rates = m; },
   target(m) { state.target = m; },
   detector(m) {
     const seen = $('seen');
@@ -178,7 +179,9 @@ function drawJoints() {
 
 function drawRates() {
   const times = window.viewerStats.frameTimes.filter(t => t > performance.now() - 2000);
-  $('rates').textContent = `camera: ${(times.length / 2).toFixed(1)} frames/s drawn`;
+  const heard = state.rates ? `; the viewer hears camera ${state.rates.camera_hz ?? 0}/s, ` +
+    `segmentation ${state.rates.segmented_hz ?? 0}/s, joint states ${state.rates.joint_states_hz ?? 0}/s` : '';
+  $('rates').textContent = `camera: ${(times.length / 2).toFixed(1)} frames/s drawn${heard}`;
 }
 
 // --- the socket ----------------------------------------------------------------------------

@@ -1,0 +1,270 @@
+"""icub_viewer_bench: what the viewer costs the graph, viewer on against off, in one run.
+
+Against a running graph (scripts/bench_graph.sh --viewer starts one): alternates phases
+without and with the viewer (its node, plus a page open in headless Chromium that draws
+every frame), and in each phase measures the joint-state rate a subscriber receives and the
+latency of commands (command -> first arm set-point; joint state -> set-point as
+grounding_net reports it). Prints one JSON line: the figures of each condition and the
+ratios on/off. The phases alternate (off, on, off, on, ...) so a change of the machine's
+load during the run falls on both conditions.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float32MultiArray, String
+
+from icub_ros import paths, qos
+
+from .browser import headless_chromium
+
+
+class BenchClient(Node):
+    """Hears joint states, set-points, features and statuses; spun in a background thread."""
+
+    def __init__(self):
+        super().__init__(f'icub_viewer_bench_{os.getpid()}')
+        self.lock = threading.Lock()
+        self.joint_times: list[float] = []
+        self.setpoint_times: list[float] = []
+        self.features: list[tuple[float, np.ndarray]] = []
+        self.statuses: list[dict] = []
+        stamp = lambda store: (lambda _msg: store.append(time.monotonic()))  # noqa: E731
+        self.create_subscription(JointState, 'icub/joint_states', stamp(self.joint_times), qos.SENSOR_SUBSCRIBER)
+        self.create_subscription(JointState, 'icub/right_arm/command', stamp(self.setpoint_times), qos.COMMAND)
+        self.create_subscription(Float32MultiArray, 'object_detector/features', self._on_features, qos.LATEST)
+        self.create_subscription(String, 'grounding/status', self._on_status, qos.STATUS)
+        self.say_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
+        self.place_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
+        self.executor_ = SingleThreadedExecutor()
+        self.executor_.add_node(self)
+        self.thread = threading.Thread(target=self.executor_.spin, daemon=True)
+        self.thread.start()
+
+    def _on_features(self, msg):
+        self.features.append((time.monotonic(), np.asarray(msg.data, dtype=float)))
+
+    def _on_status(self, msg):
+        self.statuses.append(json.loads(msg.data))
+
+    def wait_for(self, predicate, timeout: float):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            value = predicate()
+            if value:
+                return value
+            time.sleep(0.02)
+        return None
+
+    def place(self, tool: str, expected, stable_for: float = 1.0) -> bool:
+        if not self.wait_for(lambda: self.place_pub.get_subscription_count() > 0, 15):
+            return False
+        since = time.monotonic()
+        self.place_pub.publish(String(data=tool))
+
+        def stable():
+            now = time.monotonic()
+            recent = [f for t, f in list(self.features) if t > max(since + 0.3, now - stable_for)]
+            return now - since > stable_for + 0.3 and len(recent) >= 3 and all(
+                np.array_equal(f, expected) for f in recent)
+        return bool(self.wait_for(stable, 20))
+
+    def command(self, text: str) -> dict | None:
+        """Say `text`; (ms to the first set-point, its steps' loop latencies) once done."""
+        sent = time.monotonic()
+        since = time.time()
+        self.say_pub.publish(String(data=text))
+        final = self.wait_for(lambda: next((s for s in list(self.statuses) if s['command'] == text
+                                            and s['stamp'] >= since and s['state'] in ('done', 'rejected')),
+                                           None), 30)
+        if final is None or final['state'] != 'done':
+            return None
+        first = min((t for t in list(self.setpoint_times) if t >= sent), default=None)
+        steps = [s['joint_state_to_setpoint_ms'] for s in list(self.statuses)
+                 if s['command'] == text and s['stamp'] >= since and s['state'] == 'executing']
+        return {'first_setpoint_ms': (first - sent) * 1e3, 'loop_ms': steps}
+
+    def close(self):
+        self.executor_.shutdown()
+        self.destroy_node()
+
+
+def cpu_seconds(pids) -> float:
+    """User + system CPU time of these processes so far (their own, not their children's)."""
+    total = 0.0
+    for pid in pids:
+        try:
+            fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
+
+
+def processes_with(fragment: str) -> list[int]:
+    """PIDs whose command line contains `fragment` (the browser's own profile directory)."""
+    pids = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                if fragment in (entry / 'cmdline').read_bytes().decode(errors='replace'):
+                    pids.append(int(entry.name))
+            except OSError:
+                pass
+    return pids
+
+
+class Viewer:
+    """The viewer node as a process (stopped by its PID) with one browser tab on its page."""
+
+    def __init__(self, browser, log_dir: Path):
+        self.log_path = log_dir / f'icub_viewer-bench-{os.getpid()}.log'
+        self.log = open(self.log_path, 'w')
+        self.process = subprocess.Popen(['icub_viewer', '--ros-args', '-p', 'port:=0'],
+                                        stdout=self.log, stderr=subprocess.STDOUT)
+        url = None
+        for _ in range(300):
+            found = re.search(r'viewer at (http://\S+/)', self.log_path.read_text())
+            if found:
+                url = found.group(1)
+                break
+            if self.process.poll() is not None:
+                break
+            time.sleep(0.1)
+        if url is None:
+            self.stop()
+            raise RuntimeError(f'the viewer did not start: see {self.log_path}')
+        self.page = browser.new_page()
+        self.page.goto(url)
+        self.page.wait_for_function('window.viewerStats.cameraFrames > 5', timeout=30_000)
+
+    def frames(self) -> int:
+        return self.page.evaluate('window.viewerStats.cameraFrames')
+
+    def stop(self):
+        if getattr(self, 'page', None) is not None:
+            self.page.close()
+        if self.process.poll() is None:
+            self.process.send_signal(2)  # SIGINT: the node's clean shutdown
+            try:
+                self.process.wait(10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(5)
+        self.log.close()
+
+
+def summary(values) -> dict:
+    values = np.asarray(values, dtype=float)
+    return {'median': round(float(np.median(values)), 3), 'p95': round(float(np.percentile(values, 95)), 3),
+            'n': int(values.size)}
+
+
+def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
+    """Commands back to back; the joint-state rate over the same time."""
+    start = time.monotonic()
+    first_ms, loop_ms = [], []
+    for _ in range(repeats):
+        result = client.command(text)
+        if result is None:
+            raise RuntimeError(f'{text!r} was not done')
+        first_ms.append(result['first_setpoint_ms'])
+        loop_ms += result['loop_ms']
+        time.sleep(1.0)  # the arm goes home between commands
+    end = time.monotonic()
+    heard = [t for t in list(client.joint_times) if start <= t <= end]
+    gaps_ms = np.diff(heard) * 1e3
+    return {'joint_state_hz': len(heard) / (end - start), 'joint_state_gap_p95_ms': float(np.percentile(gaps_ms, 95)),
+            'first_setpoint_ms': first_ms, 'loop_ms': loop_ms, 'seconds': end - start}
+
+
+def condition_figures(phases: list[dict]) -> dict:
+    seconds = sum(p['seconds'] for p in phases)
+    return {
+        'joint_state_hz': round(sum(p['joint_state_hz'] * p['seconds'] for p in phases) / seconds, 2),
+        'joint_state_gap_p95_ms': round(float(np.median([p['joint_state_gap_p95_ms'] for p in phases])), 2),
+        'command_to_first_setpoint_ms': summary([v for p in phases for v in p['first_setpoint_ms']]),
+        'joint_state_to_setpoint_ms': summary([v for p in phases for v in p['loop_ms']]),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='icub_viewer_bench', description=__doc__.splitlines()[0])
+    parser.add_argument('--rounds', type=int, default=2, help='off/on pairs of phases (default 2)')
+    parser.add_argument('--repeats', type=int, default=4, help='commands per phase (default 4)')
+    parser.add_argument('--command', default='USE KNIFE')
+    parser.add_argument('--tool', default='KNIFE')
+    parser.add_argument('--log-dir', default='out/logs-bench')
+    args = parser.parse_args(argv)
+    if args.rounds < 1 or args.repeats < 1:
+        parser.error('--rounds and --repeats must be at least 1')
+    dataset = json.loads(paths.share_file('grounding_net', paths.DATASET).read_text())
+    log_dir = Path(args.log_dir)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    rclpy.init()
+    client = BenchClient()
+    phases = {'off': [], 'on': []}
+    cpu = {'viewer': [], 'browser': []}
+    try:
+        if not client.place(args.tool, np.asarray(dataset['features'][args.tool], dtype=float)):
+            print(f'icub_viewer_bench: the detector did not report {args.tool}; is the graph running?',
+                  file=sys.stderr)
+            return 2
+        client.command(args.command)  # unmeasured: DDS matching and first calls are start-up
+        with headless_chromium() as browser:
+            for round_ in range(args.rounds):
+                for condition in ('off', 'on'):
+                    print(f'icub_viewer_bench: round {round_ + 1}/{args.rounds}, viewer {condition}',
+                          file=sys.stderr, flush=True)
+                    viewer = Viewer(browser, log_dir) if condition == 'on' else None
+                    try:
+                        browser_pids = processes_with(browser.profile_dir)
+                        pids = [viewer.process.pid] if viewer else []
+                        before = (cpu_seconds(pids), cpu_seconds(browser_pids), time.monotonic())
+                        frames = viewer.frames() if viewer else 0
+                        phase = measure_phase(client, args.command, args.repeats)
+                        if viewer:
+                            elapsed = time.monotonic() - before[2]
+                            cpu['viewer'].append((cpu_seconds(pids) - before[0]) / elapsed * 100)
+                            cpu['browser'].append((cpu_seconds(browser_pids) - before[1]) / elapsed * 100)
+                            phase['page_frames_hz'] = (viewer.frames() - frames) / elapsed
+                        phases[condition].append(phase)
+                    finally:
+                        if viewer:
+                            viewer.stop()
+        off, on = condition_figures(phases['off']), condition_figures(phases['on'])
+        ratio = lambda key, stat=None: round(  # noqa: E731
+            (on[key][stat] / off[key][stat]) if stat else (on[key] / off[key]), 3)
+        print(json.dumps({
+            'command': args.command, 'rounds': args.rounds, 'repeats_per_phase': args.repeats,
+            'viewer_off': off, 'viewer_on': on,
+            'on_over_off': {
+                'joint_state_hz': ratio('joint_state_hz'),
+                'command_to_first_setpoint_ms_median': ratio('command_to_first_setpoint_ms', 'median'),
+                'joint_state_to_setpoint_ms_median': ratio('joint_state_to_setpoint_ms', 'median'),
+            },
+            'page_frames_hz': round(float(np.mean([p['page_frames_hz'] for p in phases['on']])), 2),
+            'viewer_cpu_percent': round(float(np.mean(cpu['viewer'])), 1),
+            'browser_cpu_percent': round(float(np.mean(cpu['browser'])), 1),
+        }))
+        return 0
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

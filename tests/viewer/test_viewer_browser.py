@@ -1,0 +1,157 @@
+"""The viewer page in a real browser (headless Chromium) against the live four-node graph."""
+import json
+import re
+import time
+
+import numpy as np
+import pytest
+
+from livegraph import LiveGraph, default_checkpoint
+from rosgraph import ROOT, NodeProcess, wait_for
+
+pytestmark = pytest.mark.graph
+FEATURES = json.loads((ROOT / 'data' / 'dataset_v1.json').read_text())['features']
+SCREENSHOT = ROOT / 'out' / 'viewer.png'
+
+
+@pytest.fixture(scope='module')
+def live(ros_env, ros_context, tmp_path_factory):
+    graph = LiveGraph(ros_env, default_checkpoint(), tmp_path_factory.mktemp('graph-logs'))
+    try:
+        graph.wait_until_up()
+        yield graph
+    finally:
+        graph.close()
+
+
+@pytest.fixture(scope='module')
+def viewer_url(live, ros_env, tmp_path_factory):
+    viewer = NodeProcess('icub_viewer', ros_env, ['--ros-args', '-p', 'port:=0'],
+                         tmp_path_factory.mktemp('viewer-logs'))
+    try:
+        found = wait_for(lambda: re.search(r'viewer at (http://127\.0\.0\.1:\d+/)', viewer.log()), 30)
+        assert found, 'the viewer logged no URL:\n' + viewer.log()
+        yield found.group(1)
+        assert viewer.alive(), viewer.log()  # no tab, slow, closed or malformed, took it down
+    finally:
+        viewer.stop()
+
+
+@pytest.fixture(scope='module')
+def browser():
+    from icub_viewer.browser import headless_chromium
+    with headless_chromium() as context:
+        yield context
+
+
+@pytest.fixture(scope='module')
+def page(browser, viewer_url):
+    tab = browser.new_page()
+    tab.goto(viewer_url)
+    return tab
+
+
+def stats(tab) -> dict:
+    return tab.evaluate('({...window.viewerStats, frameTimes: undefined})')
+
+
+def wait_for_text(tab, selector: str, fragment: str, timeout: float = 40.0) -> str:
+    if not wait_for(lambda: fragment in tab.inner_text(selector), timeout, interval=0.2):
+        raise AssertionError(f'{selector} never showed {fragment!r}; it shows {tab.inner_text(selector)!r}')
+    return tab.inner_text(selector)
+
+
+def camera_rate(tab, seconds: float = 3.0) -> float:
+    before = stats(tab)['cameraFrames']
+    tab.wait_for_timeout(seconds * 1000)
+    return (stats(tab)['cameraFrames'] - before) / seconds
+
+
+def wait_until_seen(live, tool: str, since: float, timeout: float = 20.0, stable_for: float = 1.0):
+    """The detector reports exactly the tool's features for `stable_for` s (the head settles)."""
+    expected = np.asarray(FEATURES[tool], dtype=float)
+
+    def stable():
+        now = time.monotonic()
+        recent = [m for t, m in list(live.features) if t > max(since + 0.3, now - stable_for)]
+        return (now - since > stable_for + 0.3 and len(recent) >= 3
+                and all(np.array_equal(np.asarray(m.data, dtype=float), expected) for m in recent))
+    assert wait_for(stable, timeout), f'the detector did not settle on {tool}'
+
+
+def test_the_page_loads_and_the_camera_image_changes_at_5_hz_or_more(page):
+    assert page.title() == 'iCub viewer'
+    wait_for_text(page, '#connection', 'live', 10)
+    assert 'KNIFE' in page.inner_text('#tool-picker')
+    assert len(page.query_selector_all('#joint-plots canvas')) == 9  # 7 arm and 2 head joints
+    assert wait_for(lambda: stats(page)['cameraFrames'] > 0, 10)
+    rate = camera_rate(page)
+    assert rate >= 5.0, page.inner_text('#rates')
+
+
+def test_the_tool_picker_places_a_tool_and_the_caption_names_what_is_seen(page, live):
+    since = time.monotonic()
+    page.select_option('#tool-picker', 'KNIFE')
+    page.click('#tool-form button')
+    wait_for_text(page, '#reply', 'placed KNIFE', 5)
+    wait_until_seen(live, 'KNIFE', since)
+    caption = wait_for_text(page, '#seen', 'sees:', 10)
+    assert re.search(r'sees: (small|big) \w+ \w+', caption), caption
+
+
+def test_a_command_typed_in_the_box_executes_and_done_chop_appears(page, live):
+    distinct_before = stats(page)['distinctFrames']
+    since = time.time()
+    page.fill('#command-box', 'USE KNIFE')
+    page.press('#command-box', 'Enter')
+    headline = wait_for_text(page, '#status-now', 'done \u2192 CHOP', 40)
+    assert headline.startswith('"USE KNIFE"')
+    final = live.wait_final('USE KNIFE', since - 1)[-1]  # what the graph itself said
+    assert final['state'] == 'done' and final['nearest_action'] == 'CHOP'
+    log = page.inner_text('#status-log')
+    assert 'accepted' in log and 'executing 12 of 12' in log
+    assert 'USE KNIFE' in page.inner_text('#trajectory-title') and 'trained CHOP' in page.inner_text('#trajectory-title')
+    # The arm moved in view: the picture changed during the command, not only its frame count.
+    assert stats(page)['distinctFrames'] - distinct_before >= 20
+    page.wait_for_timeout(1500)  # the joint plots catch up with the homing arm
+    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOT), full_page=True)
+    assert SCREENSHOT.stat().st_size > 20_000
+
+
+@pytest.mark.parametrize('text, fragment', [('', 'empty command'), ('FLY KITE', 'unknown words FLY, KITE')])
+def test_an_empty_or_unknown_command_shows_its_rejection(page, text, fragment):
+    page.fill('#command-box', text)
+    page.click('#command-form button')
+    headline = wait_for_text(page, '#status-now', fragment, 10)
+    assert 'rejected' in headline
+
+
+def test_two_tabs_work_at_once_and_a_malformed_message_gets_a_reason(page, browser, viewer_url, live):
+    second = browser.new_page()
+    second.goto(viewer_url)
+    wait_for_text(second, '#connection', 'live', 10)
+    assert camera_rate(second, 2.0) >= 5.0 and camera_rate(page, 2.0) >= 5.0
+    assert 'done \u2192 CHOP' in second.inner_text('#status-log')  # the history, for a late tab
+    replies = second.evaluate('''async () => {
+        const ws = new WebSocket(`ws://${location.host}/ws`);
+        const replies = [];
+        await new Promise(ok => { ws.onopen = ok; });
+        const done = new Promise(ok => { ws.onmessage = e => {
+            if (typeof e.data !== 'string') return;
+            const m = JSON.parse(e.data);
+            if (m.type === 'reply') { replies.push(m); if (replies.length === 3) ok(); } }; });
+        ws.send('USE KNIFE');
+        ws.send(JSON.stringify({type: 'tool', tool: 'SPOON'}));
+        ws.send(JSON.stringify({type: 'command', text: 42}));
+        await done;
+        ws.close();
+        return replies;
+    }''')
+    assert [r['ok'] for r in replies] == [False, False, False]
+    assert 'not JSON' in replies[0]['reason']
+    assert "unknown tool 'SPOON'" in replies[1]['reason']
+    assert '"text" must be a string' in replies[2]['reason']
+    second.close()  # a tab closed mid-stream: the other goes on
+    assert camera_rate(page, 2.0) >= 5.0
+    assert live.alive()
