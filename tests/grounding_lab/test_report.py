@@ -36,5 +36,21 @@ def test_quick_reproduce(tmp_path):
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert set(m) == {"default", "paper"} and m["default"]["seeds"] == 3
-    assert (tmp_path / "report.md").read_text().startswith("# Results")
+    report = (tmp_path / "report.md").read_text()
+    assert report.startswith("# Results") and report.index("## Claims") < report.index("## Ablations")
     assert (tmp_path / "default" / "fig7_dtw_after_III.png").is_file()
+    ev = json.loads((tmp_path / "evidence.json").read_text())
+    assert set(ev["presets"]) == {"default", "default_other_stage_one", "paper"}
+    for pe in ev["presets"].values():
+        assert set(pe["per_seed"]) == {"trained", "untrained", "stage_I_only", "shuffled_labels"}
+        for row in pe["claims"]:
+            # 3 seeds: the smallest two-sided Wilcoxon p is 0.25, so nothing can be shown
+            assert row["verdict"] == "not shown" and set(row["tests"]) == {"untrained", "stage_I_only", "shuffled_labels"}
+            assert f"| {row['claim']} |" in report
+    assert len(ev["sensitivity"]["points"]) == 2
+
+
+def test_reproduce_answers_help_before_any_setup():
+    r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--help"], capture_output=True, text=True,
+                       timeout=10, cwd=ROOT)
+    assert r.returncode == 0 and "--quick" in r.stdout and "==" not in r.stdout

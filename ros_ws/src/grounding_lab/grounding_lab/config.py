@@ -43,6 +43,10 @@ class Config:
     # Which sequences each stage trains on (by sequence stage) and which outputs carry an
     # error for a sequence of a given stage.
     stage_sets: tuple = ((1,), (2,), (2, 3))
+    # Stage I: "paired" = the file's stage I sequences (each action with its own tool's
+    # features); "split" = Sect. 5.1, actions with the vision silent and objects with the arm
+    # still, trained teacher-forced (stage_one.py says why).
+    stage_one: str = "paired"
     trained_outputs: tuple = (("joints", "features"),
                               ("action", "object", "joints", "features"),
                               ("action", "object", "joints", "features"))
@@ -58,6 +62,8 @@ class Config:
             raise ValueError(f"normalisation must be 'urdf' or 'data', not {self.normalisation!r}")
         if self.abstract_word_target not in ("input", "basic", "both"):
             raise ValueError(f"abstract_word_target must be input/basic/both, not {self.abstract_word_target!r}")
+        if self.stage_one not in ("paired", "split"):
+            raise ValueError(f"stage_one must be 'paired' or 'split', not {self.stage_one!r}")
         if self.optimizer not in ("momentum", "adam"):
             raise ValueError(f"optimizer must be 'momentum' or 'adam', not {self.optimizer!r}")
         if self.device not in ("cpu", "cuda"):
@@ -93,7 +99,7 @@ class Config:
 # over every trained output.
 PAPER = Config(preset="paper", normalisation="urdf", closed_loop_training=False,
                proprio_noise=0.0, motor_mse_threshold=None, optimizer="momentum",
-               learning_rate=0.05, momentum=0.9, motor_loss_weight=1.0)
+               learning_rate=0.05, momentum=0.9, motor_loss_weight=1.0, stage_one="split")
 
 # Reaches the closed-loop accuracy targets; each difference from PAPER is argued in
 # docs/network.md.

@@ -18,7 +18,8 @@ from scipy.spatial.distance import pdist  # noqa: E402
 
 from . import checkpoint, dtw, scoring  # noqa: E402
 from .config import Config  # noqa: E402
-from .data import OUT_SLICES, DatasetError, build_patterns, load_dataset  # noqa: E402
+from .data import IN_ACTION, IN_FEATURES, IN_OBJECT, OUT_SLICES, DatasetError, load_dataset  # noqa: E402
+from .patterns import build_patterns  # noqa: E402
 from .report import write_report  # noqa: E402
 
 LINKAGE = "average"
@@ -28,12 +29,15 @@ CLUSTER_STEPS = (0, 5, 11)
 class Run:
     """A run folder's checkpoint, dataset and derived lookups."""
 
-    def __init__(self, run_dir, data_path=None):
-        self.dir = Path(run_dir)
-        self.blob = checkpoint.read(self.dir / "checkpoint.pt")
+    def __init__(self, run_dir, data_path=None, blob=None, dataset=None):
+        """From a run folder's checkpoint.pt, or (blob, dataset) in memory: blob needs
+        config, normalisation, seeds, best_seed and stages[k] = {"w_in", "w_out"}."""
+        self.dir = Path(run_dir) if run_dir is not None else None
+        self.blob = checkpoint.read(self.dir / "checkpoint.pt") if blob is None else blob
         self.config = Config.from_dict(self.blob["config"])
-        self.dataset = load_dataset(data_path or self.config.data_path)
-        checkpoint.read(self.dir / "checkpoint.pt", self.dataset["lexicon"])   # same lexicon?
+        self.dataset = dataset if dataset is not None else load_dataset(data_path or self.config.data_path)
+        if blob is None:
+            checkpoint.read(self.dir / "checkpoint.pt", self.dataset["lexicon"])   # same lexicon?
         self.lower = np.array(self.blob["normalisation"]["lower"])
         self.upper = np.array(self.blob["normalisation"]["upper"])
         self.seeds = self.blob["seeds"]
@@ -61,9 +65,16 @@ class Run:
                     features=self.dataset["features"][tool], action=action)
 
 
-def simulate(run, stage, sequences, closed_loop):
+# Input groups an ablation can silence (set to 0 on every step).
+SILENCE = {"words": (IN_ACTION, IN_OBJECT), "features": (IN_FEATURES,)}
+
+
+def simulate(run, stage, sequences, closed_loop, silence=()):
     w_in, w_out = run.weights(stage)
     pats = run.patterns(sequences)
+    for group in silence:
+        for cols in SILENCE[group]:
+            pats.static[:, cols] = 0.0
     rollout = scoring.run(w_in, w_out, pats, closed_loop)
     produced = scoring.produced_rad(rollout, pats, run.lower, run.upper)
     distances = dtw.matrix(produced, run.targets)                       # (S, N, 12)
@@ -160,7 +171,7 @@ def hidden_nearest_compatible(run, stage, test, rollout, seqs):
 
 
 def dendrograms(run, stage, test, path):
-    """Figs. 5, 6, 8: the best seed's hidden activations at T = 0, 5, 11 for the six iterative
+    """Figs. 5, 6, 8: the shipped seed's hidden activations at T = 0, 5, 11 for the six iterative
     compatible commands plus the incompatible one built on CHOP/KNIFE."""
     k = run.seeds.index(run.best)
     comp = [s for s in compatible_sequences(run, test == "abstract_noun") if s["iterative"]]
@@ -174,35 +185,46 @@ def dendrograms(run, stage, test, path):
     seqs = comp + [extra]
     pats, rollout, _ = simulate(run, stage, seqs, True)
     labels = [n + (" (sees " + extra["tool"] + ")" if i == len(seqs) - 1 else "") for i, n in enumerate(pats.names)]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    coph = {}
-    for ax, t in zip(axes, CLUSTER_STEPS):
+    fig, axes = plt.subplots(2, 3, figsize=(15, 9))
+    coph, coph_all = {}, {}
+    for ax, ax_all, t in zip(axes[0], axes[1], CLUSTER_STEPS):
         h = rollout.hidden[t, k].numpy()
         z = hierarchy.linkage(h, method=LINKAGE, metric="euclidean")
         coph[f"T{t}"] = float(hierarchy.cophenet(z, pdist(h))[0])
         hierarchy.dendrogram(z, labels=labels, ax=ax, orientation="right", color_threshold=0)
-        ax.set_title(f"hidden units T = {t}\ncophenetic r = {coph[f'T{t}']:.2f}")
+        ax.set_title(f"shipped seed {run.best}, hidden units T = {t}\ncophenetic r = {coph[f'T{t}']:.2f}")
         ax.set_xlabel("Euclidean distance")
+        # All seeds: hidden units are not aligned across seeds, distances are; cluster the
+        # mean over seeds of the pairwise distance matrices.
+        mean_d = np.mean([pdist(rollout.hidden[t, s].numpy()) for s in range(len(run.seeds))], axis=0)
+        z_all = hierarchy.linkage(mean_d, method=LINKAGE)
+        coph_all[f"T{t}"] = float(hierarchy.cophenet(z_all, mean_d)[0])
+        hierarchy.dendrogram(z_all, labels=labels, ax=ax_all, orientation="right", color_threshold=0)
+        ax_all.set_title(f"mean distance over {len(run.seeds)} seeds, T = {t}\ncophenetic r = {coph_all[f'T{t}']:.2f}")
+        ax_all.set_xlabel("mean Euclidean distance")
     what = {"noun": "incompatible noun", "verb": "incompatible verb", "abstract_noun": "incompatible noun (abstract word)"}
-    fig.suptitle(f"{what[test]} condition, after stage {'II' if stage == 2 else 'III'}, seed {run.best}, "
+    fig.suptitle(f"{what[test]} condition, after stage {'II' if stage == 2 else 'III'}, "
                  f"{LINKAGE} linkage, closed loop")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return {"figure": path.name, "observations": labels, "linkage": LINKAGE, "cophenetic_correlation": coph}
+    return {"figure": path.name, "observations": labels, "linkage": LINKAGE, "cophenetic_correlation": coph,
+            "cophenetic_correlation_all_seeds": coph_all}
 
 
 def gray_maps(run, d, pats, title, path):
     """Figs. 4, 7: mean and standard deviation over seeds of the DTW distance between each
     command's produced trajectory (rows) and each target (columns), per action class."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5))
+    fig, axes = plt.subplots(3, 2, figsize=(11, 14))
     summary = {}
+    k = run.seeds.index(run.best)
     for col, iterative in enumerate((True, False)):
         rows = [n for n in range(len(pats.names)) if pats.iterative[n] == iterative]
         cols = [j for j, a in enumerate(run.names) if run.iterative_of[a] == iterative]
         sub = d[:, rows][:, :, cols]
-        mean, std = sub.mean(0), sub.std(0)
-        for row, (m, name) in enumerate(((mean, "mean"), (std, "std over seeds"))):
+        mean, std, shipped = sub.mean(0), sub.std(0), sub[k]
+        panels = ((mean, f"mean over {len(run.seeds)} seeds"), (std, "std over seeds"), (shipped, f"shipped seed {run.best}"))
+        for row, (m, name) in enumerate(panels):
             ax = axes[row, col]
             im = ax.imshow(m, cmap="gray", interpolation="nearest")
             ax.set_xticks(range(len(cols)), [run.names[j] for j in cols], rotation=45, ha="right")
@@ -210,7 +232,7 @@ def gray_maps(run, d, pats, title, path):
             for i in range(m.shape[0]):
                 for j in range(m.shape[1]):
                     ax.text(j, i, f"{m[i, j]:.2f}", ha="center", va="center", fontsize=7,
-                            color="red" if (row == 0 and j == m[i].argmin()) else "tab:blue")
+                            color="red" if (row != 1 and j == m[i].argmin()) else "tab:blue")
             ax.set_title(f"{'iterative' if iterative else 'non-iterative'}: DTW {name} (rad)")
             ax.set_xlabel("target trajectory")
             ax.set_ylabel("command (produced, closed loop)")
@@ -218,7 +240,9 @@ def gray_maps(run, d, pats, title, path):
         summary["iterative" if iterative else "non_iterative"] = {
             "rows": [pats.names[n] for n in rows], "cols": [run.names[j] for j in cols],
             "mean": mean.round(4).tolist(), "std": std.round(4).tolist(),
-            "diagonal_is_row_min_of_mean": int(sum(mean[i].argmin() == i for i in range(len(rows))))}
+            "diagonal_is_row_min_of_mean": int(sum(mean[i].argmin() == i for i in range(len(rows)))),
+            "shipped_seed": run.best, "shipped_seed_values": shipped.round(4).tolist(),
+            "diagonal_is_row_min_shipped_seed": int(sum(shipped[i].argmin() == i for i in range(len(rows))))}
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -228,7 +252,7 @@ def gray_maps(run, d, pats, title, path):
 
 
 def pca_figure(run, path):
-    """Fig. 9: the best seed's final-net hidden activations (all steps) for the stage II and
+    """Fig. 9: the shipped seed's final-net hidden activations (all steps) for the stage II and
     stage III commands in the space of the first three principal components."""
     k = run.seeds.index(run.best)
     seqs2, seqs3 = compatible_sequences(run, False), compatible_sequences(run, True)
@@ -259,11 +283,18 @@ def pca_figure(run, path):
     # Overlap across seeds: distance between "CHOP KNIFE" and "USE KNIFE" hidden trajectories,
     # against the distance between different actions' stage II trajectories.
     hs = roll.hidden.numpy()                                          # (T, S, 24, H)
+    per_seed_3pc = []
+    for s in range(hs.shape[1]):
+        x = hs[:, s].transpose(1, 0, 2).reshape(-1, hs.shape[-1])
+        sv_s = np.linalg.svd(x - x.mean(0), compute_uv=False)
+        per_seed_3pc.append(float((sv_s[:3] ** 2).sum() / (sv_s ** 2).sum()))
     pair = np.linalg.norm(hs[:, :, :12] - hs[:, :, 12:], axis=-1).mean((0, 2))
     other = np.mean([np.linalg.norm(hs[:, :, i] - hs[:, :, j], axis=-1).mean(0)
                      for i in range(12) for j in range(12) if i != j], axis=0)
     return {"figure": path.name, "explained_variance_3pc": explained[:3].round(4).tolist(),
             "explained_variance_3pc_total": float(explained[:3].sum()),
+            "explained_variance_3pc_all_seeds": {"median": float(np.median(per_seed_3pc)),
+                                                 "min": min(per_seed_3pc), "max": max(per_seed_3pc)},
             "mean_distance_II_vs_III_same_action": interval(pair)["mean"],
             "mean_distance_between_different_actions": float(np.mean(other)),
             "ratio_same_over_different_per_seed_median": float(np.median(pair / other))}

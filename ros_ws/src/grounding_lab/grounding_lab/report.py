@@ -13,7 +13,7 @@ def write_report(run, r, path):
     c = run.config
     L = [f"# Grounding network evaluation: `{r['run']}`", "",
          f"Preset **{r['preset']}**, {r['seeds']} seeds, data `{r['data']}`"
-         + (" (**synthetic** stand-in data)" if r["synthetic_data"] else "") + f", best seed {r['best_seed']}.", "",
+         + (" (**synthetic** stand-in data)" if r["synthetic_data"] else "") + f", shipped seed {r['best_seed']} (lowest stage III training MSE; no figure below uses it).", "",
          f"Config: normalisation `{c.normalisation}`, optimizer `{c.optimizer}` (lr {c.learning_rate}"
          + (f", momentum {c.momentum}), " if c.optimizer == "momentum" else f", betas {c.adam_betas}), ")
          + f"motor error weight {c.motor_loss_weight}, "
@@ -40,7 +40,7 @@ def write_report(run, r, path):
           "", "Per-seed closed-loop accuracy (both criteria):", "",
           "| seed | after II | after III |", "|---|---|---|"]
     for s, x2, x3 in zip(run.seeds, a2["per_seed_both"], a3["per_seed_both"]):
-        L.append(f"| {s}{' (best)' if s == r['best_seed'] else ''} | {pct(x2)} | {pct(x3)} |")
+        L.append(f"| {s}{' (shipped)' if s == r['best_seed'] else ''} | {pct(x2)} | {pct(x3)} |")
     f4, f7 = r["fig4"], r["fig7"]
     L += ["", f"Gray-maps (mean over seeds; the darkest cell of a row is its nearest target, marked red): "
           f"after II the diagonal is the row minimum for {f4['iterative']['diagonal_is_row_min_of_mean']}/6 iterative and "
@@ -73,12 +73,16 @@ def write_report(run, r, path):
                        ("fig8", "Fig. 8: incompatible noun after III")):
         f = r[key]
         cc = ", ".join(f"{t} {v:.2f}" for t, v in f["cophenetic_correlation"].items())
-        L += [f"**{title}** (best seed, {f['linkage']} linkage, Euclidean; cophenetic correlation {cc})", "",
+        cca = ", ".join(f"{t} {v:.2f}" for t, v in f.get("cophenetic_correlation_all_seeds", {}).items())
+        L += [f"**{title}** (top: shipped seed, cophenetic correlation {cc}; bottom: the mean over seeds of the "
+              f"distance matrices, {cca}; {f['linkage']} linkage, Euclidean)", "",
               f"![{key}]({f['figure']})", ""]
     p = r["fig9"]
     L += ["## Hidden representations, stage II vs III (Fig. 9)", "",
           f"First three principal components explain {', '.join(pct(x) for x in p['explained_variance_3pc'])} "
-          f"({pct(p['explained_variance_3pc_total'])} together) of the best seed's hidden activations after stage III. "
+          f"({pct(p['explained_variance_3pc_total'])} together) of the shipped seed's hidden activations after stage III "
+          f"(all seeds: median {pct(p['explained_variance_3pc_all_seeds']['median'])}, range "
+          f"{pct(p['explained_variance_3pc_all_seeds']['min'])}-{pct(p['explained_variance_3pc_all_seeds']['max'])}). "
           f"Mean Euclidean distance between the hidden trajectories of a basic command and its abstract counterpart "
           f"(\"CHOP KNIFE\" vs \"USE KNIFE\"), all seeds: {p['mean_distance_II_vs_III_same_action']:.3f}; between different actions' "
           f"commands: {p['mean_distance_between_different_actions']:.3f} (median per-seed ratio "

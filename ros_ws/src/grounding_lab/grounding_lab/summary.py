@@ -1,14 +1,31 @@
-"""Combine per-preset evaluations into results/report.md and results/metrics.json.
+"""results/report.md and results/metrics.json from evidence.json and the presets' evaluations.
 
   python -m grounding_lab.summary OUT default paper
+
+The claims table comes first; every verdict in it is claims.verdict()'s, made from the
+per-seed figures and paired tests in evidence.json. Nothing here decides a verdict.
 """
 import json
 import sys
 from pathlib import Path
 
+from .claims import AGREES
 from .report import ci, pct
 
 TARGETS = {"after_II": 0.92, "after_III": 0.95}
+NULL_NAMES = {"untrained": "untrained", "stage_I_only": "stage I only", "shuffled_labels": "shuffled labels"}
+
+
+def fmt(x, unit):
+    return pct(x) if unit == "share" else f"{x:.3f}"
+
+
+def fmt_ci(d, unit="share"):
+    return f"{fmt(d['mean'], unit)} [{fmt(d['ci95'][0], unit)}, {fmt(d['ci95'][1], unit)}]"
+
+
+def fmt_p(p):
+    return f"{p:.2g}" if p >= 1e-3 else f"{p:.1e}"
 
 
 def headline(ev, tr):
@@ -16,8 +33,6 @@ def headline(ev, tr):
     return {
         "closed_loop_accuracy": {k: acc[k]["closed_loop"]["both"] for k in acc},
         "open_loop_accuracy": {k: acc[k]["open_loop"]["both"] for k in acc},
-        "closed_loop_among_class": {k: acc[k]["closed_loop"]["among_class"] for k in acc},
-        "closed_loop_among_all": {k: acc[k]["closed_loop"]["among_all"] for k in acc},
         "targets_met": {k: acc[k]["closed_loop"]["both"] >= t for k, t in TARGETS.items()},
         "word_accuracy": {k: acc[k]["closed_loop"]["words"] for k in acc},
         "convergence": ev["convergence"],
@@ -30,57 +45,165 @@ def headline(ev, tr):
     }
 
 
-def paper_comparison(preset, ev):
-    """Sentences that set this run's numbers beside the paper's Figs. 4-9, decided by the numbers."""
-    f4, f7 = ev["fig4"], ev["fig7"]
-    d = lambda f, k: f[k]["diagonal_is_row_min_of_mean"]
-    acc = ev["accuracy"]
-    c2, c3 = acc["after_II"]["closed_loop"]["both"], acc["after_III"]["closed_loop"]["both"]
-    inc = ev["incompatible"]
-    hid = {k: v["hidden_nearest_is_seen_object_command"] for k, v in inc.items()}
-    hid_min = min(x["mean"] for v in hid.values() for x in v.values())
-    seen = {k: v["follows_seen_object"]["mean"] for k, v in inc.items()}
-    word = {k: v["follows_word"]["mean"] for k, v in inc.items()}
-    p9 = ev["fig9"]
-    agree = lambda ok: "**agrees**" if ok else "**differs**"
-    return [
-        f"**{preset}**", "",
-        f"- Fig. 4 (after II): the diagonal is the nearest target for {d(f4, 'iterative')}/6 iterative and "
-        f"{d(f4, 'non_iterative')}/6 non-iterative commands (mean over seeds); the paper: 5/6 (PAINT nearest CUT) and 6/6. "
-        f"{agree(d(f4, 'iterative') >= 5 and d(f4, 'non_iterative') == 6)}.",
-        f"- Fig. 7 (after III): {d(f7, 'iterative')}/6 and {d(f7, 'non_iterative')}/6; the paper: 6/6 and 6/6. "
-        f"{agree(d(f7, 'iterative') == 6 and d(f7, 'non_iterative') == 6)}.",
-        f"- Stage III improves execution (paper Sect. 6.4.1): closed loop {pct(c2)} after II, {pct(c3)} after III. "
-        f"{agree(c3 >= c2)}.",
-        f"- Figs. 5, 6, 8 (incompatible noun/verb): the incompatible command's hidden state at T = 0, 5, 11 is nearest the "
-        f"seen object's compatible command in at least {pct(hid_min)} of trials (the paper's dendrograms: they cluster "
-        f"together): {agree(hid_min >= 0.8)}. The executed trajectory follows the seen object in {pct(min(seen.values()))}-"
-        f"{pct(max(seen.values()))} of trials and the word in {pct(min(word.values()))}-{pct(max(word.values()))}, "
-        "the rest are blends nearest to neither (the paper did not measure trajectories).",
-        f"- Fig. 9: a basic command's and its abstract counterpart's hidden trajectories are "
-        f"{p9['ratio_same_over_different_per_seed_median']:.2f} times as far apart as different actions' (median over seeds); "
-        f"the paper: II and III activations almost fully overlap. "
-        f"{agree(p9['ratio_same_over_different_per_seed_median'] < 0.5)} in direction, not fully overlapping.", ""]
+def claims_section(name, pe):
+    L = [f"### {name} preset (stage I `{pe['config']['stage_one']}`, {len(pe['per_seed']['trained']['accuracy_after_II'])} seeds)",
+         "", "| claim | the paper | trained mean [95% CI] | untrained | stage I only | shuffled labels | ablation "
+         "(trained) | Wilcoxon vs untrained / stage I / shuffled: W, p | verdict |", "|---|---|---|---|---|---|---|---|---|"]
+    for row in pe["claims"]:
+        u = row["unit"]
+        nulls = [fmt(row["nulls"][n]["mean"], u) if n in row["nulls"] else "-" for n in NULL_NAMES]
+        tests = "; ".join(f"{row['tests'][n]['statistic']:.0f}, {fmt_p(row['tests'][n]['p'])}" for n in NULL_NAMES
+                          if n in row["tests"])
+        abl = "; ".join(f"{k.split('_accuracy')[0].replace('_', ' ')} {fmt_ci(v)}" for k, v in row["ablations"].items()) or "-"
+        v = f"**{row['verdict']}**" if row["verdict"] == AGREES else row["verdict"]
+        L.append(f"| {row['claim']} | {row['paper']} | {fmt_ci(row['trained'], u)} | " + " | ".join(nulls)
+                 + f" | {abl} | {tests} | {v} |")
+    return L + [""]
+
+
+def interval_rows(pe, keys, conditions=("trained", "untrained", "stage_I_only", "shuffled_labels"), unit="share"):
+    rows = []
+    for label, key in keys:
+        cells = [fmt_ci(pe["intervals"][c][key], unit) for c in conditions]
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    return rows
+
+
+ABLATIONS = [("all inputs", "accuracy_after_{s}"), ("language only (features silent)", "language_only_accuracy_after_{s}"),
+             ("vision only (words silent)", "vision_only_accuracy_after_{s}"),
+             ("both silent", "both_silent_accuracy_after_{s}"),
+             ("words silent: word output names the seen tool's action", "words_silent_after_{s}_names_action"),
+             ("words silent: ... its action or abstract word", "words_silent_after_{s}_names_action_or_abstract"),
+             ("words silent: object word names the seen tool", "words_silent_after_{s}_names_tool")]
+
+TRIALS = [("noun after II ('CHOP HAMMER' seeing KNIFE)", "noun_after_II"), ("verb after II ('DRAW KNIFE' seeing KNIFE)", "verb_after_II"),
+          ("noun after III ('USE HAMMER' seeing KNIFE)", "noun_after_III"),
+          ("clean conflict after II ('HIT HAMMER' seeing KNIFE)", "conflict_after_II"),
+          ("clean conflict after III (same commands)", "conflict_after_III")]
+
+
+def evidence_sections(evd):
+    P = evd["presets"]
+    L = ["## Ablations (trained networks and nulls; mean over seeds [95% t-interval], closed loop)", "",
+         f"Nearest-target accuracy (own target nearest among its class and among all 12; chance {pct(evd['chance_accuracy'])}). "
+         "After II: the 12 stage II commands; after III: all 24. Word production: share of (command, step) whose arg-max "
+         "word output is the one named, with the words silent and the tool in view.", ""]
+    for name, pe in P.items():
+        for s in ("II", "III"):
+            L += [f"**{name}, after {s}**", "", "| inputs | trained | untrained | stage I only | shuffled labels |",
+                  "|---|---|---|---|---|"]
+            L += interval_rows(pe, [(lab, key.format(s=s)) for lab, key in ABLATIONS]) + [""]
+    L += ["## Incompatible tests and the clean conflict (share of trials; mean [95% CI])", "",
+          "Every action-object pair, 132 trials per seed and test. *seen*: the movement is nearest (DTW, among 12) the "
+          "seen tool's action; *word*: nearest the action the word names; *hidden seen*: the hidden state (mean over "
+          "T = 0, 5, 11) is nearest the seen object's compatible command.", ""]
+    for name, pe in P.items():
+        L += [f"**{name}**", "", "| test | figure | trained | untrained | stage I only | shuffled labels |", "|---|---|---|---|---|---|"]
+        for label, prefix in TRIALS:
+            for fig, suffix in (("seen", "follows_seen"), ("word", "follows_word"), ("hidden seen", "hidden_seen")):
+                cells = [fmt_ci(pe["intervals"][c][f"{prefix}_{suffix}"]) for c in NULL_NAMES_ALL]
+                L.append(f"| {label} | {fig} | " + " | ".join(cells) + " |")
+        L.append("")
+    L += ["## Stage II against stage III, paired over seeds", "",
+          "| preset | figure | after II | after III | Wilcoxon W | p |", "|---|---|---|---|---|---|"]
+    for name, pe in P.items():
+        for label, k2, k3, unit in (("accuracy (II: 12 commands, III: 24)", "accuracy_after_II", "accuracy_after_III", "share"),
+                                     ("accuracy, stage II commands", "accuracy_after_II", "accuracy_after_III_basic", "share"),
+                                     ("DTW to own target, rad (mean over commands)", "own_target_dtw_after_II",
+                                      "own_target_dtw_after_III", "number")):
+            t = pe["II_vs_III"][k3 if k3 != "own_target_dtw_after_III" else "dtw"]
+            L.append(f"| {name} | {label} | {fmt_ci(pe['intervals']['trained'][k2], unit)} | "
+                     f"{fmt_ci(pe['intervals']['trained'][k3], unit)} | {t['statistic']:.0f} | {fmt_p(t['p'])} |")
+    L += ["", "## The paper's Fig. 4 pattern, seed by seed", "",
+          "| preset | iterative on the diagonal (of 6) | non-iterative (of 6) | PAINT nearest CUT | seeds with the paper's "
+          "Fig. 4 pattern | with Fig. 7's 12/12 | most frequent errors after II (seeds of all) |", "|---|---|---|---|---|---|---|"]
+    for name, pe in P.items():
+        iv, ps = pe["intervals"]["trained"], pe["per_seed"]["trained"]
+        n = len(ps["accuracy_after_II"])
+        errs = ", ".join(f"{c['command']} -> {c['nearest']} {c['seeds']}/{n}" for c in pe["confusions"]["after_II"][:4]) or "none"
+        L.append(f"| {name} | {fmt_ci(iv['fig4_diagonal_iterative'], 'number')} | {fmt_ci(iv['fig4_diagonal_non_iterative'], 'number')} | "
+                 f"{int(sum(ps.get('fig4_PAINT_nearest_CUT', [0])))}/{n} | {int(sum(ps['fig4_paper_pattern']))}/{n} | "
+                 f"{int(sum(ps['fig7_paper_pattern']))}/{n} | {errs} |")
+    return L + [""]
+
+
+NULL_NAMES_ALL = ("trained", "untrained", "stage_I_only", "shuffled_labels")
+
+
+def stage_one_section(evd):
+    P = evd["presets"]
+    a, b = P["default"], P["default_other_stage_one"]
+    L = ["## Stage I, both versions (default preset's other settings; trained networks)", "",
+         "*paired*: the file's stage I (each action with its own tool's features); *split*: Sect. 5.1 (actions with the "
+         "vision silent, objects with the arm still, teacher-forced). The default's choice is argued in docs/network.md.", "",
+         "| figure | " + " | ".join(f"stage I {x['config']['stage_one']}" for x in (a, b)) + " |", "|---|---|---|"]
+    keys = [("closed loop after II", "accuracy_after_II"), ("closed loop after III (24)", "accuracy_after_III"),
+            ("language only after II", "language_only_accuracy_after_II"),
+            ("vision only after II", "vision_only_accuracy_after_II"),
+            ("language only after III", "language_only_accuracy_after_III"),
+            ("vision only after III", "vision_only_accuracy_after_III"),
+            ("noun after II: follows seen object", "noun_after_II_follows_seen"),
+            ("clean conflict after II: follows seen object", "conflict_after_II_follows_seen"),
+            ("clean conflict after II: follows the words", "conflict_after_II_follows_word")]
+    for label, k in keys:
+        L.append(f"| {label} | {fmt_ci(a['intervals']['trained'][k])} | {fmt_ci(b['intervals']['trained'][k])} |")
+    L.append(f"| stage I only: vision alone picks the action (vision only after II, stage I weights) | "
+             f"{fmt_ci(a['intervals']['stage_I_only']['vision_only_accuracy_after_II'])} | "
+             f"{fmt_ci(b['intervals']['stage_I_only']['vision_only_accuracy_after_II'])} |")
+    L.append("| claims that agree | " + " | ".join(str(sum(r["verdict"] == AGREES for r in x["claims"])) + f"/{len(x['claims'])}"
+                                              for x in (a, b)) + " |")
+    return L + [""]
+
+
+def sensitivity_section(evd):
+    s = evd["sensitivity"]
+    L = ["## The paper preset's sensitivity (learning rate x momentum; momentum BP, teacher forcing, split stage I)", "",
+         f"{len(s['points'])} settings, {s['seeds']} seeds each. The paper's pattern: after II the "
+         "gray-map diagonal with PAINT nearest CUT (5/6 iterative, 6/6 non-iterative), after III 12/12.", "",
+         "| lr | momentum | seeds converged I/II/III | after II | after III (24) | USE/MAKE after III | PAINT nearest CUT "
+         "(share of seeds) | seeds with Fig. 4 pattern | with Fig. 7 12/12 | II vs III: W, p |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for p in s["points"]:
+        f = p["figures"]
+        conv = "/".join(str(v) for v in p["seeds_converged"].values())
+        t = p["paired_II_vs_III"]
+        L.append(f"| {p['learning_rate']} | {p['momentum']} | {conv} | {fmt_ci(f['accuracy_after_II'])} | "
+                 f"{fmt_ci(f['accuracy_after_III'])} | {fmt_ci(f['accuracy_after_III_abstract'])} | "
+                 f"{pct(f['fig4_PAINT_nearest_CUT']['mean']) if 'fig4_PAINT_nearest_CUT' in f else '-'} | "
+                 f"{p['seeds_with_paper_pattern']['fig4_paper_pattern']} | {p['seeds_with_paper_pattern']['fig7_paper_pattern']} | "
+                 f"{t['statistic']:.0f}, {fmt_p(t['p'])} |")
+    return L + [""]
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     out, presets = Path(argv[0]), argv[1:]
-    combined, comparison = {}, []
+    evd = json.loads((out / "evidence.json").read_text())
+    combined = {}
     for p in presets:
         ev = json.loads((out / p / "evaluation.json").read_text())
         tr = json.loads((out / p / "metrics.json").read_text())
         combined[p] = headline(ev, tr)
-        comparison += paper_comparison(p, ev)
+        combined[p]["claims"] = {r["key"]: {"verdict": r["verdict"], "trained": r["trained"],
+                                            "p": {n: t["p"] for n, t in r["tests"].items()}}
+                                 for r in evd["presets"][p]["claims"]}
     (out / "metrics.json").write_text(json.dumps(combined, indent=2))
     L = ["# Results: Jordan P-RNN grounding USE / MAKE", "",
-         "Produced by `scripts/reproduce.sh`. Per-preset reports with every figure: "
-         + ", ".join(f"[{p}]({p}/report.md)" for p in presets) + ". Numbers: `metrics.json`.", "",
-         "Nearest-target accuracy = share of seed x command trials whose produced joint trajectory is nearest by "
-         "DTW to its own target among the 6 of its class and among all 12. Closed loop = the net's own motor "
-         "output fed back as proprioception (how the robot runs it). Targets: >= 92% after II, >= 95% after III.", "",
-         "| preset | seeds | closed loop after II | after III | open loop after II | after III | targets met | train s |",
-         "|---|---|---|---|---|---|---|---|"]
+         "Produced by `scripts/reproduce.sh`" + (" **--quick** (3 seeds, 300 epochs: a CI check, not a result)" if evd["quick"] else "")
+         + f" in {evd['seconds'] / 60:.1f} min of training and measurement. Per-preset reports with every figure: "
+         + ", ".join(f"[{p}]({p}/report.md)" for p in presets) + ". Numbers: `metrics.json`, per seed: `evidence.json`.", "",
+         "## Claims", "", f"Verdict rule: {evd['verdict_rule']}", "",
+         "Nulls: *untrained* = each seed's initial weights; *stage I only* = each seed after stage I; *shuffled labels* = "
+         "stages II and III trained from the same stage I with every sequence hearing another sequence's words "
+         f"(derangements, seed {evd['shuffle_seed']}). All figures closed loop, per seed, then mean over seeds with a 95% "
+         "t-interval. Shares of trials unless a number is shown.", ""]
+    for p in presets:
+        L += claims_section(p, evd["presets"][p])
+    L += [f"Shipped seed (the per-preset reports' single-seed figures, `best.pt`): {evd['shipped_seed_criterion']}.", ""]
+    L += evidence_sections(evd) + stage_one_section(evd) + sensitivity_section(evd)
+    L += ["## Accuracy and convergence (trained networks)", "",
+          "| preset | seeds | closed loop after II | after III | open loop after II | after III | targets met (>= 92% / 95%) | train s |",
+          "|---|---|---|---|---|---|---|---|"]
     for p, h in combined.items():
         c, o = h["closed_loop_accuracy"], h["open_loop_accuracy"]
         met = "yes" if all(h["targets_met"].values()) else "no"
@@ -90,18 +213,12 @@ def main(argv=None):
     for p, h in combined.items():
         for s, v in h["convergence"].items():
             L.append(f"| {p} | {s} | {v['seeds_converged']}/{v['seeds']} | {v['epochs_median']:.0f} [{v['epochs_min']}, {v['epochs_max']}] |")
-    L += ["", "Incompatible conditions (share of trials following the seen object / the word, 95% interval over seeds):", "",
-          "| preset | test | seen object | word |", "|---|---|---|---|"]
-    for p, h in combined.items():
-        for k in h["incompatible_follows_seen_object"]:
-            L.append(f"| {p} | {k} | {ci(h['incompatible_follows_seen_object'][k])} | {ci(h['incompatible_follows_word'][k])} |")
     L += ["", "Word outputs (closed loop, arg-max correct over all steps):", "", "| preset | after | action word | object word |",
           "|---|---|---|---|"]
     for p, h in combined.items():
         for k, w in h["word_accuracy"].items():
             L.append(f"| {p} | {k[6:]} | {pct(w['action_word'])} | {pct(w['object_word'])} |")
-    L += ["", "## Against the paper (Figs. 4-9)", ""] + comparison + [
-        "Choices behind each preset and the discussion of the differences: `docs/network.md`.", ""]
+    L += ["", "Choices behind each preset and the discussion: `docs/network.md`.", ""]
     (out / "report.md").write_text("\n".join(L))
 
 

@@ -13,8 +13,20 @@ from tqdm import tqdm
 
 from . import checkpoint, scoring
 from .config import PRESETS, get_preset
-from .data import DatasetError, build_patterns, load_dataset, normalisation_limits, stage_sequences
-from .trainer import seed_list, train_all_stages
+from .data import DatasetError, load_dataset, normalisation_limits, stage_sequences
+from .patterns import build_patterns
+from .stages import train_stages
+from .trainer import seed_list
+
+SHIPPED_SEED_CRITERION = ("the lowest training MSE after stage III (over the outputs that carry an error, "
+                          "the quantity Algorithm 5.1 minimises); no reported figure uses it")
+
+
+def shipped_seed(results, seeds):
+    """The seed that ships (best.pt): chosen on the training error, which none of the
+    evaluation's figures (closed-loop DTW accuracy, incompatible tests, hidden states) use,
+    so the shipped seed's figures are not selected on the figures themselves."""
+    return seeds[int(np.argmin(results[-1].mse_end))]
 
 
 def summarise_stage(r):
@@ -34,10 +46,13 @@ def stage_blob(r):
             "motor_mse_end": r.motor_mse_end.tolist(), "curve": torch.tensor(r.curve)}
 
 
-def train_run(config, out, max_epochs=None, show_progress=True):
+def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, prior=None):
+    """Train and save a run folder. dataset: train on this dict instead of the config's file
+    (the shuffled-label null); prior: StageResults of stage I to start from (training then
+    runs stages II and III only)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    dataset = load_dataset(config.data_path)
+    dataset = load_dataset(config.data_path) if dataset is None else dataset
     lower, upper = normalisation_limits(dataset, config)
     total = 3 * (config.max_epochs if max_epochs is None else max_epochs)
     bar = tqdm(total=total, unit="ep", disable=not show_progress, desc="training", mininterval=1.0)
@@ -53,12 +68,17 @@ def train_run(config, out, max_epochs=None, show_progress=True):
             bar.set_postfix(stage=stage, active_seeds=active, refresh=False)
 
     t0 = time.perf_counter()
-    results = train_all_stages(dataset, config, lower, upper, progress, max_epochs)
+    if prior is None:
+        results = train_stages(dataset, config, lower, upper, progress, max_epochs)
+    else:
+        start = (prior[-1].w_in, prior[-1].w_out)
+        results = list(prior) + train_stages(dataset, config, lower, upper, progress, max_epochs, start,
+                                             first_stage=len(prior) + 1)
     seconds = time.perf_counter() - t0
     bar.update(total - bar.n)
     bar.close()
 
-    # Closed-loop accuracy after II (stage II commands) and after III (all 24): picks `best`.
+    # Closed-loop accuracy after II (stage II commands) and after III (all 24), for the record.
     acc, margin = {}, None
     for stage, stages in ((2, (2,)), (3, (2, 3))):
         pats = build_patterns(dataset, stage_sequences(dataset, stages), config, lower, upper)
@@ -67,10 +87,7 @@ def train_run(config, out, max_epochs=None, show_progress=True):
                                                           lower, upper)
         margin = scores["margin"]          # after III, over all 24 commands
     seeds = seed_list(config)
-    # Ties (many seeds score 100%): stage II, then the widest worst-case DTW margin, the seed
-    # whose answers a live robot's small tracking errors are least likely to flip.
-    score = acc[3] + 1e-3 * acc[2] + 1e-6 * np.minimum(margin, 10.0)
-    best = seeds[int(np.argmax(score))]
+    best = shipped_seed(results, seeds)
 
     stages = [stage_blob(r) for r in results]
     checkpoint.save(out / "checkpoint.pt", config, dataset, lower, upper, stages, seeds, best)
@@ -86,10 +103,11 @@ def train_run(config, out, max_epochs=None, show_progress=True):
         "stages": {str(i + 1): summarise_stage(r) for i, r in enumerate(results)},
         "closed_loop_accuracy_per_seed": {str(s): acc[s].tolist() for s in acc},
         "closed_loop_accuracy_mean": {str(s): float(acc[s].mean()) for s in acc},
-        "best_seed": best, "seeds": seeds,
+        "best_seed": best, "best_seed_criterion": SHIPPED_SEED_CRITERION, "seeds": seeds,
         "closed_loop_worst_margin_per_seed": np.round(margin, 4).tolist(),
     }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    metrics["_results"] = results
     return metrics
 
 
