@@ -2,10 +2,14 @@
 # Latency of the live graph, one JSON line: command -> first arm set-point, network step time,
 # joint state -> set-point. Starts its own graph (run_graph.sh) and stops it by PID.
 #   scripts/bench_graph.sh [--repeats N]
+#   scripts/bench_graph.sh --viewer [--rounds R] [--repeats N]   joint-state rate and command
+#       latency with the viewer (node + a headless Chromium tab) off and on, alternating, one run
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 LOG_DIR="${BENCH_LOG_DIR:-$ROOT/out/logs-bench}"
+bench=(-m grounding_net.graph_bench)
+if [[ "${1:-}" == --viewer ]]; then shift; bench=(-m icub_viewer.bench --log-dir "$LOG_DIR"); fi
 mkdir -p "$LOG_DIR"
 bash "$ROOT/scripts/setup.sh" >&2
 ready="$(mktemp -u)"
@@ -18,4 +22,4 @@ for _ in $(seq 900); do
   kill -0 "$GRAPH_PID" 2>/dev/null || { tail -n 20 "$LOG_DIR/run_graph.log" >&2; exit 1; }
   sleep 0.1
 done
-"$ROOT/.venv/bin/python" -m grounding_net.graph_bench "$@"
+"$ROOT/.venv/bin/python" "${bench[@]}" "$@"

@@ -3,6 +3,8 @@
 # the four-node graph, then commands carried out live by the simulated iCub.
 #   scripts/demo.sh                       a tour: basic and abstract commands for four tools
 #   scripts/demo.sh "USE HAMMER" KNIFE    one command of yours, with the tool you choose in view
+#   scripts/demo.sh --view [...]          the same, with the live viewer page (port VIEW_PORT,
+#                                         8080 by default); the graph stays up until Ctrl-C
 # For each command it prints what the robot did (the nearest trained action by DTW) and saves
 # what the iCub saw and the executed joint trajectory against the trained one in out/demo/.
 set -euo pipefail
@@ -10,6 +12,10 @@ source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 OUT="${DEMO_OUT:-$ROOT/out/demo}"
 LOG_DIR="${DEMO_LOG_DIR:-$ROOT/out/logs}"
+VIEW=0
+words=()
+for arg in "$@"; do if [[ "$arg" == --view ]]; then VIEW=1; else words+=("$arg"); fi; done
+set -- "${words[@]}"
 pairs=()
 if [[ $# -ge 1 ]]; then pairs+=("$1=${2:-}"); fi
 
@@ -24,6 +30,7 @@ GRAPH_PID=$!
 stop_graph() {
   trap - EXIT INT TERM
   # TERM, not INT: a background job of a script ignores SIGINT.
+  [[ -n "${VIEWER_PID:-}" ]] && { kill -TERM "$VIEWER_PID" 2>/dev/null || true; wait "$VIEWER_PID" 2>/dev/null || true; }
   kill -TERM "$GRAPH_PID" 2>/dev/null || true
   wait "$GRAPH_PID" 2>/dev/null || true
   rm -f "$ready"
@@ -39,6 +46,17 @@ for _ in $(seq 900); do
   sleep 0.1
 done
 [[ -f "$ready" ]] || { echo "demo: the graph is not up after 90 s" >&2; exit 1; }
+if [[ $VIEW == 1 ]]; then
+  "$ROOT/.venv/bin/icub_viewer" --ros-args -p port:="${VIEW_PORT:-8080}" >"$LOG_DIR/icub_viewer.log" 2>&1 &
+  VIEWER_PID=$!
+  for _ in $(seq 300); do grep -q "viewer at" "$LOG_DIR/icub_viewer.log" && break; sleep 0.1; done
+  grep -o "viewer at http://[^ ]*" "$LOG_DIR/icub_viewer.log" | sed 's/^/demo: /' \
+    || { echo "demo: the viewer did not start:" >&2; tail -n 5 "$LOG_DIR/icub_viewer.log" >&2; exit 1; }
+fi
 echo "demo: graph up; commands:"
 "$ROOT/.venv/bin/python" -m grounding_net.demo --out "$OUT" "${pairs[@]}"
 echo "demo: pictures in $OUT"
+if [[ $VIEW == 1 ]]; then
+  echo "demo: the viewer and the graph stay up for your own commands; Ctrl-C stops them"
+  wait "$VIEWER_PID" || true
+fi

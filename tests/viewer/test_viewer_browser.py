@@ -104,19 +104,22 @@ def test_a_command_typed_in_the_box_executes_and_done_chop_appears(page, live):
     since = time.time()
     page.fill('#command-box', 'USE KNIFE')
     page.press('#command-box', 'Enter')
+    pressed = time.monotonic()
     headline = wait_for_text(page, '#status-now', 'done \u2192 CHOP', 40)
+    distinct_hz = (stats(page)['distinctFrames'] - distinct_before) / (time.monotonic() - pressed)
+    page.wait_for_timeout(1500)  # the joint plots show the arm going home, too
+    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOT), full_page=True)
+    assert SCREENSHOT.stat().st_size > 20_000
     assert headline.startswith('"USE KNIFE"')
     final = live.wait_final('USE KNIFE', since - 1)[-1]  # what the graph itself said
     assert final['state'] == 'done' and final['nearest_action'] == 'CHOP'
     log = page.inner_text('#status-log')
     assert 'accepted' in log and 'executing 12 of 12' in log
-    assert 'USE KNIFE' in page.inner_text('#trajectory-title') and 'trained CHOP' in page.inner_text('#trajectory-title')
-    # The arm moved in view: the picture changed during the command, not only its frame count.
-    assert stats(page)['distinctFrames'] - distinct_before >= 20
-    page.wait_for_timeout(1500)  # the joint plots catch up with the homing arm
-    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT), full_page=True)
-    assert SCREENSHOT.stat().st_size > 20_000
+    title = page.inner_text('#trajectory-title')
+    assert 'USE KNIFE' in title and 'trained CHOP' in title
+    # While the arm moves the picture itself changes (a still scene renders the same bytes).
+    assert distinct_hz >= 5.0, page.inner_text('#rates')
 
 
 @pytest.mark.parametrize('text, fragment', [('', 'empty command'), ('FLY KITE', 'unknown words FLY, KITE')])

@@ -133,7 +133,9 @@ class Viewer:
     def __init__(self, browser, log_dir: Path):
         self.log_path = log_dir / f'icub_viewer-bench-{os.getpid()}.log'
         self.log = open(self.log_path, 'w')
-        self.process = subprocess.Popen(['icub_viewer', '--ros-args', '-p', 'port:=0'],
+        script = Path(sys.executable).with_name('icub_viewer')  # the venv's, beside this Python
+        self.process = subprocess.Popen([str(script) if script.exists() else 'icub_viewer',
+                                         '--ros-args', '-p', 'port:=0'],
                                         stdout=self.log, stderr=subprocess.STDOUT)
         url = None
         for _ in range(300):
