@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 
-FINAL_STATES = ('done', 'rejected')
+FINAL_STATES = ('done', 'rejected', 'aborted')
 OUTCOME_FIELDS = ('nearest_action', 'dtw_to_nearest', 'words_out', 'reason', 'grip', 'words')
 
 

@@ -81,6 +81,7 @@ def run(args) -> int:
             deadline = time.monotonic() + args.wait_for_subscribers
             while time.monotonic() < deadline and not all(p.get_subscription_count() for p in publishers.values()):
                 rclpy.spin_once(node, timeout_sec=0.05)
+            time.sleep(0.5)  # seen from here does not mean matched on the subscriber's side yet
         node.get_logger().info(f'replaying {count} messages on {len(topics)} topics of {episode.path} '
                                f'({(last_ns - first_ns) * 1e-9:.1f} s at rate {args.rate:g}'
                                f'{", looping" if args.loop else ""})')
