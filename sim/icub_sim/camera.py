@@ -18,6 +18,9 @@ EYE_OFFSET_HEAD = (0.0, 0.06, 0.07)
 # the table top 30 cm in front of the waist.
 GAZE_DOWN_RAD = math.radians(62.6)
 IMAGE_RGBA = 2  # index of the pixel buffer in getCameraImage's result
+# 'tiny': PyBullet's built-in TinyRenderer (CPU, the reference look). 'egl': its EGL plugin
+# on Mesa's llvmpipe (icub_sim/egl.py), faster; different shading, same geometry.
+RENDERERS = {'tiny': pybullet.ER_TINY_RENDERER, 'egl': pybullet.ER_BULLET_HARDWARE_OPENGL}
 
 
 @dataclass(frozen=True)
@@ -47,8 +50,11 @@ class CameraIntrinsics:
 class HeadCamera:
     """Renders what the eye on the head link sees."""
 
-    def __init__(self, intrinsics: CameraIntrinsics | None = None):
+    def __init__(self, intrinsics: CameraIntrinsics | None = None, renderer: str = 'tiny'):
+        if renderer not in RENDERERS:
+            raise ValueError(f'unknown renderer {renderer!r}; renderers are {", ".join(RENDERERS)}')
         self.intrinsics = intrinsics or CameraIntrinsics()
+        self.renderer = renderer
         self._projection = self.intrinsics.projection_matrix()
         down, forward = math.sin(GAZE_DOWN_RAD), math.cos(GAZE_DOWN_RAD)
         self._gaze_head = (0.0, -down, forward)
@@ -69,7 +75,7 @@ class HeadCamera:
         k = self.intrinsics
         result = client.getCameraImage(
             k.width, k.height, self.view_matrix(head_position, head_orientation), self._projection,
-            renderer=pybullet.ER_TINY_RENDERER, shadow=0, lightDirection=[0.3, 0.2, 1.0],
+            renderer=RENDERERS[self.renderer], shadow=0, lightDirection=[0.3, 0.2, 1.0],
             flags=pybullet.ER_NO_SEGMENTATION_MASK)
         pixels = np.asarray(result[IMAGE_RGBA], dtype=np.uint8).reshape(k.height, k.width, 4)
         return np.ascontiguousarray(pixels[:, :, :3])

@@ -9,10 +9,17 @@ the RGB bytes back. One request is in flight at a time; the caller polls for the
 The worker ends when the pipe closes (its parent exited or died) or on an explicit stop, and
 ignores SIGINT: a Ctrl-C in a terminal reaches the whole process group, and the parent, not
 the worker, decides when rendering stops.
+
+RenderPool runs several workers that draw alternate frames (on two cores a second worker
+nearly doubles the frame rate a slow renderer can keep), and hands the frames back in the
+order they were asked for. The workers run at a lower priority than their parent, so the
+physics and joint-state process gets a core first whenever it wants one.
 """
 from __future__ import annotations
 
+import collections
 import multiprocessing
+import os
 import signal
 from dataclasses import dataclass
 
@@ -23,6 +30,9 @@ from .robot import DEFAULT_MODEL
 
 STOP = 'stop'
 READY = 'ready'
+FAILED = 'failed'  # (FAILED, reason): the worker could not start
+# Render workers yield the CPU to the bridge (niceness 0): joint states first, frames second.
+RENDER_NICENESS = 5
 # Below the waist the legs are hidden by the table and the robot's own body from every
 # neck pose with neck_pitch >= 0 (checked pixel by pixel over the neck's range); skipping
 # their meshes there cuts a frame from ~57 ms to ~35 ms. Looking further down, they are drawn.
@@ -48,6 +58,8 @@ class RenderSettings:
     model: str = DEFAULT_MODEL
     lexicon_path: str | None = None
     cull_hidden: bool = True
+    renderer: str = 'tiny'          # camera.RENDERERS: 'tiny' or 'egl'
+    niceness: int = RENDER_NICENESS  # added to the parent's
 
 
 def outside_view(corners: np.ndarray, eye, gaze, up, intrinsics: CameraIntrinsics) -> bool:
@@ -120,9 +132,17 @@ class MeshCulling:
 def serve(connection, settings: RenderSettings) -> None:
     """The worker's main loop: snapshot in, frame bytes out, until STOP or the pipe closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if settings.niceness:
+        os.nice(settings.niceness)
+    from .egl import RendererUnavailable
     from .lexicon import load_lexicon
     from .world import World
-    world = World.create(load_lexicon(settings.lexicon_path), settings.model, physics=False)
+    try:
+        world = World.create(load_lexicon(settings.lexicon_path), settings.model, physics=False,
+                             renderer=settings.renderer)
+    except (RendererUnavailable, ValueError, OSError) as err:
+        connection.send((FAILED, f'{type(err).__name__}: {err}'))
+        return
     culling = MeshCulling(world) if settings.cull_hidden else None
     connection.send(READY)
     try:
@@ -185,6 +205,8 @@ class RenderProcess:
             message = self._connection.recv()
         except EOFError:
             raise RenderError('render worker exited while starting') from None
+        if isinstance(message, tuple) and message[:1] == (FAILED,):
+            raise RenderError(f'render worker ({self.settings.renderer}) could not start: {message[1]}')
         if message != READY:
             raise RenderError(f'render worker sent {message!r} instead of {READY!r}')
         self._ready = True
@@ -250,6 +272,87 @@ class RenderProcess:
             self._process = None
 
     def __enter__(self) -> 'RenderProcess':
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class RenderPool:
+    """Several render workers drawing alternate frames, handed back in the order asked for.
+
+    request(snapshot, tag) goes to an idle worker (can_request() says whether there is one);
+    poll() is True when the oldest frame asked for is done, receive() returns it with its
+    tag. A later frame that finishes first waits for it, so frames never go out of order.
+    """
+
+    def __init__(self, settings: RenderSettings | None = None,
+                 intrinsics: CameraIntrinsics | None = None, workers: int = 1):
+        if workers < 1:
+            raise ValueError(f'render workers must be at least 1, got {workers}')
+        self.settings = settings or RenderSettings()
+        self.intrinsics = intrinsics or CameraIntrinsics()
+        self.workers = [RenderProcess(self.settings, self.intrinsics) for _ in range(workers)]
+        self._queue: collections.deque = collections.deque()  # (worker, tag), oldest first
+
+    def start(self) -> 'RenderPool':
+        for worker in self.workers:
+            worker.start()
+        self._queue.clear()
+        return self
+
+    def wait_ready(self, timeout: float = 60.0) -> None:
+        for worker in self.workers:
+            worker.wait_ready(timeout)
+
+    def ready(self) -> bool:
+        """True once every worker can draw (never blocks; RenderError if one failed)."""
+        return all([worker.ready() for worker in self.workers])
+
+    def alive(self) -> bool:
+        return all(worker.alive() for worker in self.workers)
+
+    @property
+    def in_flight(self) -> int:
+        return len(self._queue)
+
+    def can_request(self) -> bool:
+        """An idle worker that is ready to draw exists (never blocks)."""
+        return any(not worker.in_flight and worker.ready() for worker in self.workers)
+
+    def request(self, snapshot, tag=None) -> None:
+        idle = [worker for worker in self.workers if not worker.in_flight and worker.ready()]
+        if not idle:
+            raise RenderError('every render worker is busy')
+        idle[0].request(snapshot)
+        self._queue.append((idle[0], tag))
+
+    def poll(self) -> bool:
+        return bool(self._queue) and self._queue[0][0].poll()
+
+    def receive(self):
+        """(frame, tag) of the oldest request (blocks until it is there)."""
+        if not self._queue:
+            raise RenderError('no frame was requested')
+        worker, tag = self._queue.popleft()
+        return worker.receive(), tag
+
+    def render(self, snapshot, timeout: float = 10.0):
+        """Blocking convenience for an idle pool: request, wait, receive the frame."""
+        if self._queue:
+            raise RenderError('render() needs an idle pool: frames are still in flight')
+        self.request(snapshot)
+        worker = self._queue[-1][0]
+        if not worker._connection.poll(timeout):
+            raise RenderError(f'no frame after {timeout:.0f} s')
+        return self.receive()[0]
+
+    def close(self, timeout: float = 5.0) -> None:
+        for worker in self.workers:
+            worker.close(timeout)
+        self._queue.clear()
+
+    def __enter__(self) -> 'RenderPool':
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -13,6 +13,7 @@ import numpy as np
 import pybullet
 from pybullet_utils import bullet_client
 
+from . import egl
 from .camera import HeadCamera
 from .lexicon import Lexicon, load_lexicon
 from .robot import DEFAULT_MODEL, HAND_DH_XYZ, HAND_LINK, HEAD_LINK, ICubRobot
@@ -64,14 +65,22 @@ class World:
 
     @classmethod
     def create(cls, lexicon: Lexicon | None = None, model: str = DEFAULT_MODEL,
-               physics: bool = True) -> 'World':
+               physics: bool = True, renderer: str = 'tiny') -> 'World':
+        """renderer: 'tiny' or 'egl' (camera.RENDERERS); egl.RendererUnavailable if egl cannot run."""
+        camera = HeadCamera(renderer=renderer)
         client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        if renderer == 'egl':
+            try:  # before any body: the plugin draws only what is created after it
+                egl.load(client)
+            except Exception:
+                client.disconnect()
+                raise
         client.setTimeStep(TIME_STEP)
         client.setGravity(0, 0, GRAVITY if physics else 0.0)
         robot = ICubRobot.load(client, model)
         table = _build_table(client)
         _let_robot_pass_table(client, robot, table)
-        world = cls(client, robot, table, HeadCamera(), lexicon or load_lexicon(), physics)
+        world = cls(client, robot, table, camera, lexicon or load_lexicon(), physics)
         robot.reset({name: 0.0 for name in robot.joint_names})
         return world
 
@@ -176,7 +185,12 @@ class World:
             self.client.resetBasePositionAndOrientation(self.tool_id, *snapshot.tool_pose)
 
     def close(self) -> None:
-        self.client.disconnect()
+        if self.camera.renderer == 'egl':
+            from .robot import quiet_stdio
+            with quiet_stdio():  # the plugin says goodbye on stdout
+                self.client.disconnect()
+        else:
+            self.client.disconnect()
 
 
 def _grip_point(grip: str) -> tuple[float, float, float]:

@@ -11,7 +11,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from icub_sim.render_process import RenderProcess, RenderSettings
+from icub_sim.camera import RENDERERS
+from icub_sim.render_process import RenderPool, RenderSettings
 from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TIME_STEP, World
 from icub_sim.lexicon import load_lexicon, repo_root
@@ -29,6 +30,8 @@ PUBLISHED_JOINTS = ARM_JOINTS + NECK_JOINTS + TORSO_JOINTS
 # More lag than this (a stalled process, a suspended laptop) is dropped, not caught up:
 # replaying seconds of physics at once would freeze the joint stream while it runs.
 MAX_LAG_S = 0.25
+# More workers than cores only queue behind each other (and behind physics).
+MAX_RENDER_WORKERS = 4
 
 
 def home_arm_positions(dataset_path: str | Path | None = None) -> tuple[tuple[float, ...], str]:
@@ -58,6 +61,8 @@ class BridgeConfig:
     neck_duration: float = 0.75
     camera_period: float = 1.0 / 15.0
     cull_hidden: bool = True
+    renderer: str = 'tiny'      # 'tiny' (TinyRenderer) or 'egl' (EGL plugin on Mesa llvmpipe)
+    render_workers: int = 1     # processes drawing alternate frames
 
     def check(self) -> None:
         if len(self.start_arm) != len(ARM_JOINTS):
@@ -72,6 +77,11 @@ class BridgeConfig:
                             ('camera_period', self.camera_period)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number of seconds, got {value}')
+        if self.renderer not in RENDERERS:
+            raise ValueError(f'renderer must be one of {", ".join(RENDERERS)}, got {self.renderer!r}')
+        if not (isinstance(self.render_workers, int) and 1 <= self.render_workers <= MAX_RENDER_WORKERS):
+            raise ValueError(f'render_workers must be an integer from 1 to {MAX_RENDER_WORKERS}, '
+                             f'got {self.render_workers!r}')
 
 
 @dataclass(frozen=True)
@@ -81,9 +91,9 @@ class Frame:
 
 
 class BridgeCore:
-    """One World stepped in real time, and one render worker drawing its snapshots."""
+    """One World stepped in real time, and render workers drawing its snapshots."""
 
-    def __init__(self, world: World, renderer: RenderProcess, config: BridgeConfig):
+    def __init__(self, world: World, renderer: RenderPool, config: BridgeConfig):
         self.world = world
         self.renderer = renderer
         self.config = config
@@ -91,14 +101,14 @@ class BridgeCore:
         self.neck_limits = {n: world.robot.limits(n) for n in NECK_JOINTS}
         self._wall_origin: float | None = None
         self._next_frame_at = 0.0
-        self._pending_tag = None
         self.dropped_lag_s = 0.0
 
     @classmethod
     def create(cls, config: BridgeConfig) -> 'BridgeCore':
         config.check()
-        # The worker loads its replica while this process loads the physics world.
-        renderer = RenderProcess(RenderSettings(config.model, config.lexicon_path, config.cull_hidden))
+        # The workers load their replicas while this process loads the physics world.
+        settings = RenderSettings(config.model, config.lexicon_path, config.cull_hidden, config.renderer)
+        renderer = RenderPool(settings, workers=config.render_workers)
         renderer.start()
         try:
             world = World.create(load_lexicon(config.lexicon_path), config.model)
@@ -168,19 +178,19 @@ class BridgeCore:
         """
         frame = None
         if self.renderer.poll():
-            frame = Frame(self.renderer.receive(), self._pending_tag)
-        if not self.renderer.in_flight and wall_now >= self._next_frame_at and self.renderer.ready():
-            self.renderer.request(self.world.snapshot())
-            self._pending_tag = tag
+            frame = Frame(*self.renderer.receive())
+        if wall_now >= self._next_frame_at and self.renderer.can_request():
+            self.renderer.request(self.world.snapshot(), tag)
             # Paced from the request, not from now, so the rate is the parameter's as long as
-            # a frame takes less than a period; slower frames simply go out back to back.
+            # a frame takes less than a period (per worker); slower frames go out back to back.
             self._next_frame_at = max(self._next_frame_at + self.config.camera_period,
                                       wall_now - self.config.camera_period)
         return frame
 
     def restart_renderer(self) -> None:
         self.renderer.close(timeout=1.0)
-        self.renderer = RenderProcess(self.renderer.settings, self.renderer.intrinsics).start()
+        self.renderer = RenderPool(self.renderer.settings, self.renderer.intrinsics,
+                                   len(self.renderer.workers)).start()
 
     def close(self) -> None:
         self.renderer.close()
