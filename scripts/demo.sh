@@ -5,6 +5,9 @@
 #   scripts/demo.sh "USE HAMMER" KNIFE    one command of yours, with the tool you choose in view
 #   scripts/demo.sh --view [...]          the same, with the live viewer page (port VIEW_PORT,
 #                                         8080 by default); the graph stays up until Ctrl-C
+#   scripts/demo.sh --record [...]        also records each command to its own MCAP file in
+#                                         out/demo/recordings/ (docs/recording.md), with the
+#                                         command and its outcome in the file's metadata
 # For each command it prints what the robot did (the nearest trained action by DTW) and saves
 # what the iCub saw and the executed joint trajectory against the trained one in out/demo/.
 set -euo pipefail
@@ -13,8 +16,11 @@ cd "$ROOT"
 OUT="${DEMO_OUT:-$ROOT/out/demo}"
 LOG_DIR="${DEMO_LOG_DIR:-$ROOT/out/logs}"
 VIEW=0
+RECORD=0
 words=()
-for arg in "$@"; do if [[ "$arg" == --view ]]; then VIEW=1; else words+=("$arg"); fi; done
+for arg in "$@"; do
+  if [[ "$arg" == --view ]]; then VIEW=1; elif [[ "$arg" == --record ]]; then RECORD=1; else words+=("$arg"); fi
+done
 set -- "${words[@]}"
 pairs=()
 if [[ $# -ge 1 ]]; then pairs+=("$1=${2:-}"); fi
@@ -31,6 +37,8 @@ stop_graph() {
   trap - EXIT INT TERM
   # TERM, not INT: a background job of a script ignores SIGINT.
   [[ -n "${VIEWER_PID:-}" ]] && { kill -TERM "$VIEWER_PID" 2>/dev/null || true; wait "$VIEWER_PID" 2>/dev/null || true; }
+  # The recorder first: SIGINT closes the file in progress (summary, footer).
+  [[ -n "${RECORDER_PID:-}" ]] && { kill -INT "$RECORDER_PID" 2>/dev/null || true; wait "$RECORDER_PID" 2>/dev/null || true; }
   kill -TERM "$GRAPH_PID" 2>/dev/null || true
   wait "$GRAPH_PID" 2>/dev/null || true
   rm -f "$ready"
@@ -53,9 +61,27 @@ if [[ $VIEW == 1 ]]; then
   grep -o "viewer at http://[^ ]*" "$LOG_DIR/icub_viewer.log" | sed 's/^/demo: /' \
     || { echo "demo: the viewer did not start:" >&2; tail -n 5 "$LOG_DIR/icub_viewer.log" >&2; exit 1; }
 fi
+if [[ $RECORD == 1 ]]; then
+  recorder_ready="$(mktemp -u)"
+  "$ROOT/.venv/bin/icub_record" --per-command -o "$OUT/recordings" --ready-file "$recorder_ready" \
+    >"$LOG_DIR/icub_record.log" 2>&1 &
+  RECORDER_PID=$!
+  for _ in $(seq 300); do [[ -f "$recorder_ready" ]] && break; sleep 0.1; done
+  [[ -f "$recorder_ready" ]] || { echo "demo: the recorder did not start:" >&2; tail -n 5 "$LOG_DIR/icub_record.log" >&2; exit 1; }
+  rm -f "$recorder_ready"
+  sleep 1  # its readers matched by every publisher
+  echo "demo: recording each command to $OUT/recordings/"
+fi
 echo "demo: graph up; commands:"
 "$ROOT/.venv/bin/python" -m grounding_net.demo --out "$OUT" "${pairs[@]}"
 echo "demo: pictures in $OUT"
+if [[ $RECORD == 1 ]]; then
+  sleep 1  # the last command's tail (the arm going home) goes into its file
+  kill -INT "$RECORDER_PID" 2>/dev/null || true
+  wait "$RECORDER_PID" 2>/dev/null || true
+  RECORDER_PID=
+  grep "^icub_record: wrote" "$LOG_DIR/icub_record.log" | sed 's/^icub_record:/demo:/' || true
+fi
 if [[ $VIEW == 1 ]]; then
   echo "demo: the viewer and the graph stay up for your own commands; Ctrl-C stops them"
   wait "$VIEWER_PID" || true
