@@ -1,13 +1,14 @@
-"""The hand-written BPTT against finite differences, and the vectorised trainer against the
-plain one-seed autograd trainer."""
+"""The hand-written BPTT against finite differences and against model.rollout, and both batched
+trainers (torch and fused) against the plain one-seed autograd + torch.optim reference."""
 from dataclasses import replace
 
 import pytest
 import torch
 
-from grounding_lab import bptt, data, reference, trainer
+from grounding_lab import bptt, data, fused, model, reference, trainer
 from grounding_lab.config import get_preset
 from grounding_lab.model import JordanNet
+from grounding_lab.patterns import build_patterns
 from grounding_lab.seed import init_weights
 
 
@@ -15,7 +16,7 @@ def patterns_for(data_path, preset, stages, **kw):
     config = replace(get_preset(preset, data_path=str(data_path)), dtype="float64", **kw)
     ds = data.load_dataset(config.data_path)
     lo, hi = data.normalisation_limits(ds, config)
-    return data.build_patterns(ds, data.stage_sequences(ds, stages), config, lo, hi), config
+    return build_patterns(ds, data.stage_sequences(ds, stages), config, lo, hi), config
 
 
 @pytest.mark.parametrize("closed_loop", [False, True])
@@ -47,17 +48,32 @@ def test_gradient_matches_finite_differences(data_path, closed_loop):
         assert g[idx].item() == pytest.approx(numeric, rel=1e-5, abs=3e-8), idx   # 3e-8: round-off of the difference quotient
 
 
+@pytest.mark.parametrize("engine", ["torch", "fused"])
 @pytest.mark.parametrize("preset", ["paper", "default"])
-def test_vectorised_trainer_matches_one_seed_trainer(data_path, preset):
+def test_vectorised_trainer_matches_one_seed_trainer(data_path, preset, engine):
+    if engine == "fused" and not fused.available():
+        pytest.skip("no C++ compiler: the fused trainer cannot be built")
     pats, config = patterns_for(data_path, preset, (2, 3))
     epochs = 25
     w_in, w_out = init_weights([7, 8, 9], config.hidden, config.init_range, torch.float64)
-    res = trainer.train_stage(w_in, w_out, pats, config, max_epochs=epochs)
+    res = trainer.train_stage(w_in, w_out, pats, config, max_epochs=epochs, engine=engine)
     net, _ = reference.train_one_seed(8, pats, config, epochs)
     moved = (res.w_in[1] - w_in[1]).abs().max().item()
     assert moved > 1e-3                                       # training did change the weights
     assert (res.w_in[1] - net.w_in.detach()).abs().max().item() < 1e-6
     assert (res.w_out[1] - net.w_out.detach()).abs().max().item() < 1e-6
+
+
+@pytest.mark.parametrize("closed_loop", [False, True])
+def test_bptt_forward_is_the_model(data_path, closed_loop):
+    pats, _ = patterns_for(data_path, "default", (1, 3))
+    w_in, w_out = init_weights([1, 2], 13, 1.0, torch.float64)
+    noise = torch.randn(12, 2, pats.static.shape[0], 7, dtype=torch.float64,
+                        generator=torch.Generator().manual_seed(0)) * 0.05
+    r = bptt.forward(w_in, w_out, pats.static, pats.joints, closed_loop, noise)
+    y, h = model.rollout(w_in, w_out, pats.static, pats.joints, closed_loop, noise)
+    assert torch.allclose(r.hidden, h, atol=1e-13, rtol=0)
+    assert torch.allclose(r.outputs, y.permute(1, 0, 2, 3).reshape(r.outputs.shape), atol=1e-13, rtol=0)
 
 
 def test_stepping_net_reproduces_batched_rollout(data_path):

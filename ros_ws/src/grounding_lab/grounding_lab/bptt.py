@@ -3,12 +3,16 @@
 Weights carry a leading seed dimension: W_in (S, 57, H) maps input+bias to hidden,
 W_out (S, H+1, 49) maps hidden+bias to the outputs. Every tensor below is time-major,
 (T, S, N, ...), so that a time slice is contiguous. Autograd would record ~100 tiny ops
-per step; writing the gradient out keeps the step to a handful of batched matmuls.
+per step; writing the gradient out keeps the step to a handful of batched matmuls
+(scripts/bench_train.sh measures it against autograd on model.rollout, docs/network.md).
+This forward is model.rollout's arithmetic, restated to keep what the backward needs
+(tests/grounding_lab/test_bptt.py holds the two equal).
 
 The loss is E = 0.5 * sum(mask * (y - d)^2) / N over time steps, outputs and the N
 sequences (one seed's E does not depend on another seed's weights, so the gradient of the
 sum over seeds is every seed's own gradient). The gradient is exact, through the state
-units (and, in closed loop, through the fed-back joints) over all 12 steps.
+units (and, in closed loop, through the fed-back joints) over all 12 steps; with
+classic=True (Config.classic_jordan) the fed-back units count as plain inputs.
 """
 from dataclasses import dataclass
 
@@ -37,7 +41,7 @@ def forward(W_in, W_out, static, joint_rows, closed_loop, noise=None):
     w_joint, w_state = W_in[:, IN_JOINTS], W_in[:, IN_STATE]
     w_motor, b_motor = W_out[:, :H, OUT_JOINTS], W_out[:, H:, OUT_JOINTS]
     rows = joint_rows.transpose(0, 1)[:T]                      # (T, N, 7)
-    fixed_joints = torch.zeros(T, S, N, 7, dtype=dtype)        # the part of the input not fed back
+    fixed_joints = torch.zeros(T, S, N, 7, dtype=dtype, device=W_in.device)   # the part not fed back
     if closed_loop:
         fixed_joints[0] = rows[0]
     else:
@@ -53,8 +57,8 @@ def forward(W_in, W_out, static, joint_rows, closed_loop, noise=None):
     w_feedback = w_state + w_joint if closed_loop else w_state
     # baddbmm with a broadcast bias is several times slower than with a full-shaped one.
     b_motor = b_motor.expand(S, N, 7).contiguous()
-    hidden = torch.empty(T, S, N, H, dtype=dtype)
-    state = torch.empty(T + 1, S, N, 7, dtype=dtype)
+    hidden = torch.empty(T, S, N, H, dtype=dtype, device=W_in.device)
+    state = torch.empty(T + 1, S, N, 7, dtype=dtype, device=W_in.device)
     state[0] = 0.5
     # Step 0 reads state 0.5 through the state weights only (its joints are the recorded home).
     torch.sigmoid(torch.baddbmm(base[0], state[0], w_state), out=hidden[0])
@@ -107,9 +111,10 @@ def errors(diff, mask):
     return 0.5 * per_seed * STEPS / rows, per_seed / n_err, mse_motor
 
 
-def backward(W_in, W_out, static, rollout, diff):
+def backward(W_in, W_out, static, rollout, diff, classic=False):
     """Exact dE/dW_in, dE/dW_out for every seed (same shapes as the weights), from the
-    masked output error diff = output_error(...). diff is overwritten."""
+    masked output error diff = output_error(...). diff is overwritten. classic: no gradient
+    through the fed-back units (the one-step gradient of Jordan's original training)."""
     S, H, T, N = W_in.shape[0], W_in.shape[2], STEPS, static.shape[0]
     y, h = rollout.outputs, rollout.hidden
     slope = torch.addcmul(y, y, y, value=-1.0)                 # y (1 - y), logistic derivative
@@ -119,7 +124,7 @@ def backward(W_in, W_out, static, rollout, diff):
     dh_local = torch.bmm(dz, W_out[:, :H].transpose(1, 2)).view(S, T, N, H).transpose(0, 1).contiguous()
     dz4 = dz.view(S, T, N, -1)
     motor_slope = slope.view(S, T, N, -1)[..., OUT_JOINTS].transpose(0, 1).contiguous()
-    dz_feedback_all = torch.zeros(T, S, N, 7, dtype=dz.dtype)  # motor error fed back from t+1
+    dz_feedback_all = torch.zeros(T, S, N, 7, dtype=dz.dtype, device=dz.device)  # motor error fed back from t+1
     hidden_slope = h * (1.0 - h)
     w_motor_t = W_out[:, :H, OUT_JOINTS].transpose(1, 2)       # (S, 7, H)
     w_state = W_in[:, IN_STATE]
@@ -133,7 +138,7 @@ def backward(W_in, W_out, static, rollout, diff):
             dz_feedback = torch.mul(grad_motor, motor_slope[t], out=dz_feedback_all[t])
             dh = torch.baddbmm(dh_local[t], dz_feedback, w_motor_t)
         torch.mul(dh, hidden_slope[t], out=da[t])
-        if t > 0:
+        if t > 0 and not classic:
             grad_motor = torch.bmm(da[t], w_feedback_t)
     dz4[..., OUT_JOINTS] += dz_feedback_all.transpose(0, 1)
     g_out = torch.empty_like(W_out)

@@ -1,0 +1,178 @@
+"""The fused CPU trainer: fused.cpp, built once with the system's g++ and called through ctypes.
+
+One call runs a chunk of epochs for every network of a batch: forward, exact BPTT, the
+stopping test and the momentum/Adam update, network by network, so each network's weights
+and activations stay in the L1/L2 cache (docs/network.md has the measured gain). Networks may
+differ in their sequences (each reads its own slice of the pattern arrays), learning rate,
+momentum and stopping thresholds: folds, null models and grid points train as one batch.
+
+The library is built on first use into ~/.cache/grounding_lab (or $GROUNDING_LAB_CACHE), keyed
+by the source, the flags and the CPU, and scripts/setup.sh builds it ahead:
+
+    python -m grounding_lab.fused      # build (if needed) and print the library's path
+"""
+import ctypes
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+SOURCE = Path(__file__).with_name("fused.cpp")
+FLAGS = ["-O3", "-march=native", "-ffast-math", "-fopenmp", "-shared", "-fPIC", "-std=c++17"]
+ABI = 1
+
+
+class FusedUnavailable(RuntimeError):
+    """No C++ compiler, or the build failed: the torch trainer (bptt.py) is used instead."""
+
+
+def _cpu_signature():
+    try:
+        flags = next(line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("flags"))
+    except (OSError, StopIteration):
+        flags = platform.processor()
+    return flags
+
+
+def library_path():
+    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode() + _cpu_signature().encode()).hexdigest()[:16]
+    cache = Path(os.environ.get("GROUNDING_LAB_CACHE", Path.home() / ".cache" / "grounding_lab"))
+    return cache / f"fused-{key}.so"
+
+
+def build():
+    """Compile fused.cpp unless a build for this source, these flags and this CPU exists."""
+    path = library_path()
+    if path.is_file():
+        return path
+    compiler = os.environ.get("CXX", "g++")
+    if shutil.which(compiler) is None:
+        raise FusedUnavailable(f"no C++ compiler {compiler!r} on PATH to build {SOURCE.name}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".so", delete=False) as tmp:
+        tmp_path = Path(tmp.name)
+    r = subprocess.run([compiler, *FLAGS, "-o", str(tmp_path), str(SOURCE)], capture_output=True, text=True)
+    if r.returncode != 0:
+        tmp_path.unlink(missing_ok=True)
+        raise FusedUnavailable(f"building {SOURCE.name} failed:\n{r.stderr[-2000:]}")
+    tmp_path.replace(path)          # atomic: a concurrent build never loads half a file
+    return path
+
+
+_lib = None
+
+
+def library():
+    global _lib
+    if _lib is None:
+        lib = ctypes.CDLL(str(build()))
+        if lib.fused_abi_version() != ABI:
+            raise FusedUnavailable(f"{library_path()} has ABI {lib.fused_abi_version()}, expected {ABI}")
+        _lib = lib
+    return _lib
+
+
+def available():
+    try:
+        library()
+        return True
+    except (FusedUnavailable, OSError):
+        return False
+
+
+_P = ctypes.c_void_p
+
+
+class _Shared(ctypes.Structure):      # fused.cpp's struct Shared, field for field
+    _fields_ = [("n_networks", ctypes.c_int), ("hidden", ctypes.c_int), ("seq_start", _P), ("seq_count", _P),
+                ("closed_loop", ctypes.c_int), ("classic", ctypes.c_int), ("adam", ctypes.c_int),
+                ("motor_weighted", ctypes.c_int), ("motor_loss_weight", ctypes.c_double),
+                ("beta1", ctypes.c_double), ("beta2", ctypes.c_double), ("eps", ctypes.c_double),
+                ("learning_rate", _P), ("momentum", _P), ("mse_threshold", _P), ("motor_threshold", _P),
+                ("epoch_begin", ctypes.c_int), ("epoch_end", ctypes.c_int), ("max_epochs", ctypes.c_int),
+                ("curve_every", ctypes.c_int), ("curve_rows", ctypes.c_int)]
+
+
+def _ptr(a):
+    return a.ctypes.data_as(_P)
+
+
+class Batch:
+    """The state of K networks under training: weights, optimiser moments, stopping flags.
+
+    statics (Ntot, 57), joints (Ntot, 13, 7), targets, mask (Ntot, 49): every group's
+    sequences, concatenated; network k trains on rows seq_start[k] : seq_start[k] + seq_count[k].
+    Per-network arrays (K,): learning_rate, momentum, mse_threshold, motor_threshold (< 0: none).
+    """
+
+    def __init__(self, w_in, w_out, statics, joints, targets, mask, seq_start, seq_count, config,
+                 learning_rate, momentum, mse_threshold, motor_threshold, max_epochs, curve_every):
+        self.dtype = np.dtype(w_in.dtype)
+        if self.dtype not in (np.float32, np.float64):
+            raise ValueError(f"fused trainer runs float32 or float64, not {self.dtype}")
+        arr = lambda a, dt=self.dtype: np.ascontiguousarray(a, dtype=dt)
+        self.w_in, self.w_out = arr(w_in).copy(), arr(w_out).copy()
+        K, H = self.w_in.shape[0], self.w_in.shape[2]
+        if H > 64:
+            raise ValueError(f"fused trainer supports up to 64 hidden units, not {H}")
+        self.statics, self.joints, self.targets, self.mask = arr(statics), arr(joints), arr(targets), arr(mask)
+        self.seq_start, self.seq_count = arr(seq_start, np.int32), arr(seq_count, np.int32)
+        self.m_in, self.m_out = np.zeros_like(self.w_in), np.zeros_like(self.w_out)
+        self.v_in, self.v_out = np.zeros_like(self.w_in), np.zeros_like(self.w_out)
+        per_net = lambda v: arr(np.broadcast_to(np.asarray(v, float), (K,)), np.float64)
+        self.learning_rate, self.momentum = per_net(learning_rate), per_net(momentum)
+        self.mse_threshold, self.motor_threshold = per_net(mse_threshold), per_net(motor_threshold)
+        self.active = np.ones(K, np.uint8)
+        self.converged = np.zeros(K, np.uint8)
+        self.epochs = np.full(K, max_epochs, np.int32)
+        self.mse_start, self.mse_end, self.motor_end = (np.zeros(K, self.dtype) for _ in range(3))
+        self.curve_rows = max_epochs // curve_every + 1
+        self.curve = np.zeros((self.curve_rows, K), self.dtype)
+        self.max_epochs, self.epoch = max_epochs, 0
+        b1, b2 = config.adam_betas
+        self.shared = _Shared(K, H, _ptr(self.seq_start), _ptr(self.seq_count), int(config.closed_loop_training),
+                              int(config.classic_jordan), int(config.optimizer == "adam"),
+                              int(config.motor_loss_weight != 1.0), config.motor_loss_weight, b1, b2, 1e-8,
+                              _ptr(self.learning_rate), _ptr(self.momentum), _ptr(self.mse_threshold),
+                              _ptr(self.motor_threshold), 0, 0, max_epochs, curve_every, self.curve_rows)
+
+    def run(self, epochs, threads=1):
+        """Train every active network for up to `epochs` more epochs (the last one, max_epochs,
+        only evaluates). Returns the number of epochs advanced."""
+        end = min(self.epoch + epochs, self.max_epochs + 1)
+        self.shared.epoch_begin, self.shared.epoch_end = self.epoch, end
+        fn = library().fused_train_f32 if self.dtype == np.float32 else library().fused_train_f64
+        fn(ctypes.byref(self.shared), _ptr(self.statics), _ptr(self.joints), _ptr(self.targets), _ptr(self.mask),
+           _ptr(self.w_in), _ptr(self.w_out), _ptr(self.m_in), _ptr(self.m_out), _ptr(self.v_in), _ptr(self.v_out),
+           _ptr(self.active), _ptr(self.converged), _ptr(self.epochs), _ptr(self.mse_start), _ptr(self.mse_end),
+           _ptr(self.motor_end), _ptr(self.curve), ctypes.c_int(threads))
+        advanced, self.epoch = end - self.epoch, end
+        return advanced
+
+    @property
+    def done(self):
+        return self.epoch > self.max_epochs or not self.active.any()
+
+    def last_epoch(self):
+        """The last epoch any network computed (where a joint loop over networks would stop)."""
+        stopped = np.where(self.converged.astype(bool), self.epochs, self.max_epochs)
+        return int(min(stopped.max(), self.epoch - 1))
+
+
+def main(argv=None):
+    try:
+        print(build())
+    except FusedUnavailable as err:
+        print(f"fused: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
