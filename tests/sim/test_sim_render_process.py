@@ -5,8 +5,8 @@ import signal
 import numpy as np
 import pytest
 
-from icub_sim.render_process import (LEGS_CULLED_FROM_NECK_PITCH, MeshCulling, RenderError,
-                                     RenderProcess, outside_view)
+from icub_sim.render_process import (LEGS_CULLED_FROM_NECK_PITCH, RENDER_NICENESS, MeshCulling,
+                                     RenderError, RenderPool, RenderProcess, outside_view)
 from icub_sim.robot import ARM_JOINTS, HEAD_LINK, NECK_JOINTS
 from icub_sim.world import World
 
@@ -111,3 +111,40 @@ def test_close_ends_the_worker(fresh_world):
     assert not process.alive()
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+def test_a_pool_hands_frames_back_in_the_order_asked(fresh_world):
+    world = fresh_world
+    world.place_tool('KNIFE')
+    poses = [{'r_shoulder_pitch': -0.5, 'r_elbow': 1.1}, {'neck_yaw': 0.4}, {'neck_pitch': -0.3}]
+    with RenderPool(workers=2) as pool:
+        pool.wait_ready()
+        snapshots, expected = [], []
+        for pose in poses:
+            world.robot.reset({name: 0.0 for name in world.robot.joint_names} | pose)
+            snapshots.append(world.snapshot())
+            expected.append(world.render())
+        pool.request(snapshots[0], 'first')
+        pool.request(snapshots[1], 'second')
+        assert pool.in_flight == 2 and not pool.can_request()
+        with pytest.raises(RenderError, match='busy'):
+            pool.request(snapshots[2], 'third')
+        got = []
+        while len(got) < 2:
+            if pool.poll():
+                got.append(pool.receive())
+        assert [tag for _, tag in got] == ['first', 'second']
+        for (frame, _), want in zip(got, expected):
+            np.testing.assert_array_equal(frame, want)
+        assert pool.can_request()
+        np.testing.assert_array_equal(pool.render(snapshots[2]), expected[2])
+
+
+def test_workers_run_below_their_parent(renderer):
+    parent = os.getpriority(os.PRIO_PROCESS, 0)
+    assert os.getpriority(os.PRIO_PROCESS, renderer._process.pid) == min(19, parent + RENDER_NICENESS)
+
+
+def test_a_pool_needs_a_worker():
+    with pytest.raises(ValueError, match='at least 1'):
+        RenderPool(workers=0)
