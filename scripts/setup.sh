@@ -26,6 +26,28 @@ pip_in() {
   return "${PIPESTATUS[0]}"
 }
 
+# The camera's EGL renderer (sim/icub_sim/egl.py) needs EGL and Mesa's software GL (llvmpipe).
+egl_packages=(libegl1 libegl-mesa0 libgl1-mesa-dri)
+egl_missing() {
+  local p
+  for p in "${egl_packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || return 0
+  done
+  return 1
+}
+if egl_missing; then
+  if [[ "$(id -u)" == 0 ]] && command -v apt-get >/dev/null; then
+    echo "setup: installing ${egl_packages[*]} (the EGL renderer)"
+    { apt-get install -y -qq --no-install-recommends "${egl_packages[@]}" >/dev/null \
+      || { apt-get update -qq && apt-get install -y -qq --no-install-recommends "${egl_packages[@]}" >/dev/null; }; } \
+      || { echo "setup: ERROR: apt-get could not install ${egl_packages[*]} (the EGL renderer needs them)" >&2; exit 1; }
+  else
+    echo "setup: ERROR: the EGL renderer needs the Debian packages ${egl_packages[*]}:" \
+         "run 'apt-get install ${egl_packages[*]}' as root" >&2
+    exit 1
+  fi
+fi
+
 want="$(inputs_hash)"
 stamp="$VENV/.setup-stamp"
 if [[ -x "$VENV/bin/python" && -f "$stamp" && "$(cat "$stamp")" == "$want" ]]; then
