@@ -186,3 +186,19 @@ def test_a_stalled_tab_loses_frames_blocks_nobody_and_is_closed(server):
         assert dropped > 50  # the stalled tab's frames were replaced, not queued
     finally:
         stalled.close()
+
+
+def test_the_server_stops_promptly_with_a_stalled_tab_open():
+    viewer = ViewerServer('127.0.0.1', 0, TOOLS, print, 10, {}, log=lambda _m: None)
+    viewer.start()
+    stalled = stalled_tab(viewer.url)
+    try:
+        for i in range(50):
+            viewer.offer('camera', FRAME[:-1] + bytes([i]))
+        time.sleep(0.5)
+        started = time.monotonic()
+        viewer.stop()
+        assert time.monotonic() - started < 5.0
+        assert not viewer._thread.is_alive()
+    finally:
+        stalled.close()

@@ -138,7 +138,10 @@ class ViewerServer:
 
     async def _shutdown(self, runner: web.AppRunner) -> None:
         for ws in list(self._sockets):
-            await ws.close(code=WSCloseCode.GOING_AWAY, message=b'viewer stopping')
+            try:  # a stalled tab cannot take a close frame: it must not hold the shutdown
+                await asyncio.wait_for(ws.close(code=WSCloseCode.GOING_AWAY, message=b'viewer stopping'), 1.0)
+            except (asyncio.TimeoutError, ConnectionError, RuntimeError):
+                pass
         await runner.cleanup()
 
     async def _index(self, _request) -> web.FileResponse:
