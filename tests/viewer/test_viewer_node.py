@@ -1,0 +1,77 @@
+"""The viewer node as a process, without the rest of the graph: its topics, parameters, errors."""
+import re
+import socket
+
+import pytest
+from rcl_interfaces.srv import DescribeParameters
+
+from rosgraph import NodeProcess, wait_for
+
+pytestmark = pytest.mark.graph
+SUBSCRIBED = {'/icub/camera/image_raw', '/object_detector/segmented', '/object_detector/target',
+              '/object_detector/status', '/icub/joint_states', '/icub/right_arm/command',
+              '/icub/head/command', '/grounding/status'}
+PUBLISHED = {'/grounding/command', '/sim/object'}
+
+
+def start(ros_env, tmp_path, *ros_args):
+    viewer = NodeProcess('icub_viewer', ros_env, ['--ros-args', '-p', 'port:=0', *ros_args], tmp_path)
+    assert wait_for(lambda: 'viewer at' in viewer.log() or not viewer.alive(), 30), viewer.log()
+    return viewer
+
+
+def topics_of(graph, namespace='/'):
+    """What the running viewer subscribes to and publishes, once all 8 readers are discovered."""
+    node = graph.node
+    assert wait_for(lambda: 'icub_viewer' in node.get_node_names(), 10)
+    subscribed = lambda: {t for t, _ in node.get_subscriber_names_and_types_by_node('icub_viewer', namespace)}
+    wait_for(lambda: len(subscribed()) >= len(SUBSCRIBED), 10)
+    published = {t for t, _ in node.get_publisher_names_and_types_by_node('icub_viewer', namespace)}
+    return subscribed(), published
+
+
+def test_it_uses_the_contracts_topics_and_follows_a_remapping(ros_env, graph, tmp_path):
+    viewer = start(ros_env, tmp_path)
+    try:
+        subscribed, published = topics_of(graph)
+        assert SUBSCRIBED <= subscribed and PUBLISHED <= published
+    finally:
+        assert viewer.stop() == 0, viewer.log()
+    viewer = start(ros_env, tmp_path, '-r', 'icub/joint_states:=/other_robot/joint_states')
+    try:
+        subscribed, _ = topics_of(graph)
+        assert '/other_robot/joint_states' in subscribed and '/icub/joint_states' not in subscribed
+    finally:
+        viewer.stop()
+
+
+def test_every_parameter_is_described(ros_env, graph, tmp_path):
+    viewer = start(ros_env, tmp_path)
+    try:
+        client = graph.node.create_client(DescribeParameters, '/icub_viewer/describe_parameters')
+        assert client.wait_for_service(10)
+        names = ['host', 'port', 'window_s', 'plot_rate', 'jpeg_quality', 'dataset']
+        future = client.call_async(DescribeParameters.Request(names=names))
+        assert wait_for(future.done, 10)
+        descriptors = future.result().descriptors
+        assert [d.name for d in descriptors] == names
+        assert all(d.description for d in descriptors)
+        port = descriptors[1].integer_range[0]
+        assert (port.from_value, port.to_value) == (0, 65535)
+    finally:
+        viewer.stop()
+
+
+def test_a_bad_port_or_a_taken_one_is_one_fatal_line(ros_env, tmp_path):
+    viewer = start(ros_env, tmp_path, '-p', 'port:=70000')
+    assert wait_for(lambda: not viewer.alive(), 15)
+    assert viewer.stop() == 2 and re.search(r'FATAL.*cannot start:.*port', viewer.log()), viewer.log()
+    with socket.socket() as taken:
+        taken.bind(('127.0.0.1', 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        viewer = NodeProcess('icub_viewer', ros_env, ['--ros-args', '-p', f'port:={port}'], tmp_path)
+        assert wait_for(lambda: not viewer.alive(), 30)
+        assert viewer.stop() == 2, viewer.log()
+        assert f'cannot start: cannot serve on 127.0.0.1:{port}' in viewer.log()
+        assert 'Traceback' not in viewer.log()
