@@ -11,7 +11,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
-from grounding_net.user_commands import RELIABLE, STATUS_QOS
+from icub_ros.qos import COMMAND as RELIABLE, STATUS as STATUS_QOS
 from icub_sim.robot import ARM_JOINTS
 from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 

@@ -1,15 +1,13 @@
-"""Checking bridge commands and converting messages, without a ROS graph."""
+"""Checking bridge commands and converting joint messages, without a ROS graph."""
 import math
 
 import numpy as np
 import pytest
-from sensor_msgs.msg import Image, JointState
+from sensor_msgs.msg import JointState
 
 from icub_bridge.commands import CommandError, parse_object_command, validate_joint_command
-from icub_bridge.conversion import (ConversionError, camera_info_msg, image_to_msg,
-                                    joint_command_from_msg, joint_state_msg, msg_to_image,
-                                    stamp_from_seconds)
-from icub_sim.camera import CameraIntrinsics
+from icub_bridge.conversion import ConversionError, joint_command_from_msg, joint_state_msg
+from icub_ros.stamps import stamp_from_seconds
 
 LIMITS = {'neck_pitch': (-0.7, 0.38), 'neck_roll': (-0.35, 0.35), 'neck_yaw': (-0.87, 0.87)}
 TOOLS = ('KNIFE', 'SAW', 'HAMMER')
@@ -66,50 +64,6 @@ def test_object_commands(text, expected):
 def test_malformed_object_commands_are_rejected(text, reason):
     with pytest.raises(CommandError, match=reason):
         parse_object_command(text, TOOLS)
-
-
-def test_image_round_trip():
-    rgb = np.random.default_rng(0).integers(0, 256, (240, 320, 3), dtype=np.uint8)
-    msg = image_to_msg(rgb, stamp_from_seconds(12.5), 'eye')
-    assert (msg.width, msg.height, msg.encoding, msg.step) == (320, 240, 'rgb8', 960)
-    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 500_000_000)
-    np.testing.assert_array_equal(msg_to_image(msg), rgb)
-
-
-def test_padded_rows_are_trimmed():
-    msg = Image(height=2, width=2, encoding='rgb8', step=8, data=bytes(range(16)))
-    image = msg_to_image(msg)
-    assert image.shape == (2, 2, 3)
-    assert image[1, 0].tolist() == [8, 9, 10]
-
-
-@pytest.mark.parametrize('bad, reason', [
-    (np.zeros((4, 4), np.uint8), 'HxWx3'),
-    (np.zeros((4, 4, 3), np.float32), 'uint8'),
-    ([[1, 2, 3]], 'numpy'),
-])
-def test_bad_arrays_raise_conversion_error(bad, reason):
-    with pytest.raises(ConversionError, match=reason):
-        image_to_msg(bad, stamp_from_seconds(0), 'eye')
-
-
-@pytest.mark.parametrize('msg, reason', [
-    (Image(height=2, width=2, encoding='bgr8', step=6, data=bytes(12)), 'encoding'),
-    (Image(height=2, width=2, encoding='rgb8', step=6, data=bytes(11)), 'data bytes'),
-    (Image(height=2, width=2, encoding='rgb8', step=5, data=bytes(10)), 'shorter than a row'),
-])
-def test_bad_images_raise_conversion_error(msg, reason):
-    with pytest.raises(ConversionError, match=reason):
-        msg_to_image(msg)
-
-
-def test_camera_info_matches_the_intrinsics():
-    k = CameraIntrinsics()
-    msg = camera_info_msg(k, stamp_from_seconds(1.0), 'eye')
-    assert (msg.width, msg.height) == (320, 240)
-    np.testing.assert_allclose(np.reshape(msg.k, (3, 3)), k.matrix())
-    assert list(msg.d) == [0.0] * 5
-    assert msg.p[0] == k.fx and msg.p[2] == k.cx and msg.p[6] == k.cy
 
 
 def test_joint_state_and_joint_command_messages():

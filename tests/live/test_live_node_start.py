@@ -14,6 +14,6 @@ def test_bad_checkpoint_stops_the_node_with_a_clear_message(ros_env, tmp_path, m
     path = make(tmp_path)
     node = NodeProcess('grounding_net', ros_env, ['--ros-args', '-p', f'checkpoint:={path}'], tmp_path)
     assert wait_for(lambda: not node.alive(), 60), 'the node kept running'
-    assert node.stop() == 1
+    assert node.stop() == 2
     log = node.log()
     assert 'cannot start' in log and str(path) in log and expected in log, log

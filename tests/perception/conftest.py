@@ -12,7 +12,7 @@ def world():
 
 @pytest.fixture(scope='session')
 def kinematics():
-    from object_detector.eye_kinematics import EyeKinematics
+    from perception_geometry.eye_kinematics import EyeKinematics
     kinematics = EyeKinematics.load()
     yield kinematics
     kinematics.close()

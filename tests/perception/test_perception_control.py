@@ -7,7 +7,7 @@ import pytest
 from head_tracker.control import HeadTracker, TargetError, TrackerParams, TrackState
 from head_tracker.gaze import solve_gaze
 from icub_sim.camera import CameraIntrinsics
-from object_detector.table_geometry import EyePose, TablePlane
+from perception_geometry.table_geometry import EyePose, TablePlane
 
 K = CameraIntrinsics().matrix()
 TILT = math.radians(60)  # the synthetic eye looks 60 degrees down at neck zero

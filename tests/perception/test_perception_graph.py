@@ -5,18 +5,15 @@ import time
 import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32MultiArray, String
 
+from icub_ros.qos import COMMAND as RELIABLE, LATEST
 from icub_sim.features import tool_features
 from icub_sim.lexicon import load_lexicon
 from rosgraph import GraphClient, NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
 NODES = ('icub_bridge', 'object_detector', 'head_tracker')
 
 

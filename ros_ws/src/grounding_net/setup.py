@@ -1,5 +1,9 @@
 from setuptools import find_packages, setup
 
+# The checkout's shared data, installed under share/ so that an install space is
+# self-contained (icub_ros.paths finds it through the ament index).
+ROOT = '../../../'
+
 package_name = 'grounding_net'
 
 setup(
@@ -9,6 +13,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/data', [ROOT + 'data/dataset_v1.json']),
+        ('share/' + package_name + '/models', [ROOT + 'models/default.pt']),
+        ('share/' + package_name + '/models', [ROOT + 'models/default.npz']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -1,5 +1,9 @@
 from setuptools import find_packages, setup
 
+# The checkout's shared data, installed under share/ so that an install space is
+# self-contained (icub_ros.paths finds it through the ament index).
+ROOT = '../../../'
+
 package_name = 'icub_ros'
 
 setup(
@@ -9,6 +13,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', [ROOT + 'config/graph.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -1,5 +1,9 @@
 from setuptools import find_packages, setup
 
+# The checkout's shared data, installed under share/ so that an install space is
+# self-contained (icub_ros.paths finds it through the ament index).
+ROOT = '../../../'
+
 package_name = 'object_detector'
 
 setup(
@@ -9,6 +13,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/data', [ROOT + 'data/lexicon.json']),
+        ('share/' + package_name + '/data/perception', [ROOT + 'data/perception/shape_model.json']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -16,14 +16,14 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32MultiArray, String
 
-from icub_sim.lexicon import repo_root
-
 from grounding_lab.data import load_dataset
-from .user_commands import RELIABLE, STATUS_QOS, publish_string
+from icub_ros import paths, qos
+from icub_ros.clients import publish_string, spin_until
+from icub_ros.images import ImageConversionError, image_to_rgb
+
 from .verbal_command import CommandError, parse_command
 
 DEFAULT_TOUR = ('CHOP KNIFE=KNIFE', 'USE KNIFE=KNIFE', 'HIT HAMMER=HAMMER', 'USE HAMMER=HAMMER',
@@ -36,29 +36,26 @@ class DemoClient(Node):
         self.statuses: list[dict] = []
         self.features: list[tuple[float, np.ndarray]] = []
         self.frame = None
-        self.create_subscription(String, '/grounding/status',
-                                 lambda m: self.statuses.append(json.loads(m.data)), STATUS_QOS)
-        self.create_subscription(Float32MultiArray, '/object_detector/features',
-                                 lambda m: self.features.append((time.monotonic(), np.array(m.data))), RELIABLE)
-        self.create_subscription(Image, '/icub/camera/image_raw', self._on_image, qos_profile_sensor_data)
+        self.create_subscription(String, 'grounding/status',
+                                 lambda m: self.statuses.append(json.loads(m.data)), qos.STATUS)
+        self.create_subscription(Float32MultiArray, 'object_detector/features',
+                                 lambda m: self.features.append((time.monotonic(), np.array(m.data))), qos.COMMAND)
+        self.create_subscription(Image, 'icub/camera/image_raw', self._on_image, qos.SENSOR_SUBSCRIBER)
 
     def _on_image(self, msg: Image) -> None:
-        self.frame = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+        try:
+            self.frame = image_to_rgb(msg).copy()
+        except ImageConversionError:
+            pass  # the detector reports bad frames; the demo keeps the last good one
 
     def spin_until(self, predicate, timeout: float):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            rclpy.spin_once(self, timeout_sec=0.05)
-            value = predicate()
-            if value:
-                return value
-        return None
+        return spin_until(self, predicate, timeout) or None
 
     def place(self, tool: str, expected_features, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
         """Place the tool; True once the detector has reported its features for `stable_for`
         seconds (the head turns to the tool first, and the network latches what it sees)."""
         since = time.monotonic()
-        publish_string(self, '/sim/object', tool, 15.0)
+        publish_string(self, 'sim/object', tool, 15.0)
 
         def stable():
             now = time.monotonic()
@@ -69,7 +66,7 @@ class DemoClient(Node):
 
     def say(self, text: str, timeout: float = 60.0) -> dict | None:
         since = time.time()
-        publish_string(self, '/grounding/command', text, 15.0)
+        publish_string(self, 'grounding/command', text, 15.0)
         final = lambda: next((s for s in self.statuses if s['command'] == text and s['stamp'] >= since
                               and s['state'] in ('done', 'rejected')), None)
         return self.spin_until(final, timeout)
@@ -144,8 +141,8 @@ def parse_pairs(items, dataset: dict):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='grounding_demo', description=__doc__.splitlines()[0])
     parser.add_argument('pairs', nargs='*', help='"COMMAND=TOOL" (default: a tour of basic and abstract commands)')
-    parser.add_argument('--out', default=str(repo_root() / 'out' / 'demo'))
-    parser.add_argument('--dataset', default=str(repo_root() / 'data' / 'dataset_v1.json'))
+    parser.add_argument('--out', default='out/demo')
+    parser.add_argument('--dataset', default=str(paths.share_file('grounding_net', paths.DATASET)))
     args = parser.parse_args(argv)
     dataset = load_dataset(args.dataset)
     pairs = parse_pairs(args.pairs or DEFAULT_TOUR, dataset)

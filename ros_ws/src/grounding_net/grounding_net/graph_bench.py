@@ -16,11 +16,10 @@ import numpy as np
 import rclpy
 from sensor_msgs.msg import JointState
 
-from icub_sim.lexicon import repo_root
 
 from grounding_lab.data import load_dataset
 from .demo import DemoClient
-from .user_commands import RELIABLE
+from icub_ros import paths, qos
 
 
 def summary(values) -> dict:
@@ -35,12 +34,12 @@ def main(argv=None) -> int:
     parser.add_argument('--tool', default='KNIFE')
     parser.add_argument('--repeats', type=int, default=5)
     args = parser.parse_args(argv)
-    dataset = load_dataset(repo_root() / 'data' / 'dataset_v1.json')
+    dataset = load_dataset(paths.share_file('grounding_net', paths.DATASET))
     rclpy.init()
     client = DemoClient()
     setpoints: list[float] = []
-    client.create_subscription(JointState, '/icub/right_arm/command',
-                               lambda _m: setpoints.append(time.monotonic()), RELIABLE)
+    client.create_subscription(JointState, 'icub/right_arm/command',
+                               lambda _m: setpoints.append(time.monotonic()), qos.COMMAND)
     try:
         if not client.place(args.tool, np.asarray(dataset['features'][args.tool])):
             print(f'grounding_bench: the detector did not report {args.tool}', file=sys.stderr)

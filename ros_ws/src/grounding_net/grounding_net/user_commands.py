@@ -7,52 +7,36 @@ void) and printing /grounding/status until the command is done or rejected.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import sys
 import time
 
 import rclpy
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 from std_msgs.msg import String
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-STATUS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-FINAL_STATES = ('done', 'rejected')
+from icub_ros import qos
+from icub_ros.clients import client_node, publish_string, spin_until
+
+FINAL_STATES = ('done', 'rejected', 'aborted')
 
 
-@contextlib.contextmanager
-def client_node(name: str):
-    """A short-lived rclpy node for a command-line client, shut down however it ends."""
-    rclpy.init()
-    node = Node(name)
-    try:
-        yield node
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def status_line(status: dict) -> str:
+    """One readable line per status: accepted / executing k of n / done -> ACTION / rejected: why."""
+    state, command = status.get('state'), status.get('command', '')
+    if state == 'accepted':
+        return f'accepted   {command!r} as {status.get("words")} ({status.get("grip")} grip, {status.get("steps")} steps)'
+    if state == 'executing':
+        return f'executing  {status.get("step")} of {status.get("steps")}'
+    if state == 'done':
+        return (f'done    -> {status.get("nearest_action")} (DTW {status.get("dtw_to_nearest")}; '
+                f'words out: {status.get("words_out")})')
+    if state in ('rejected', 'aborted'):
+        return f'{state:<10} {command!r}: {status.get("reason")}'
+    return f'{state:<10} {command!r}'
 
 
-def wait_for_subscriber(node: Node, publisher, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while publisher.get_subscription_count() == 0:
-        if time.monotonic() > deadline:
-            return False
-        rclpy.spin_once(node, timeout_sec=0.05)
-    return True
-
-
-def publish_string(node: Node, topic: str, text: str, timeout: float) -> None:
-    publisher = node.create_publisher(String, topic, RELIABLE)
-    if not wait_for_subscriber(node, publisher, timeout):
-        raise TimeoutError(f'nobody subscribes to {topic} after {timeout:.0f} s: is the graph running '
-                           f'(scripts/run_graph.sh) on this ROS_DOMAIN_ID?')
-    publisher.publish(String(data=text))
-
-
-def follow_status(node: Node, topic: str, command: str, since: float, timeout: float) -> dict | None:
+def follow_status(node, topic: str, command: str, since: float, timeout: float, as_json: bool) -> dict | None:
     """Print each status of `command` issued after `since`; return the final one."""
     final: list[dict] = []
 
@@ -63,31 +47,30 @@ def follow_status(node: Node, topic: str, command: str, since: float, timeout: f
             return
         if status.get('command') != command or status.get('stamp', 0.0) < since or final:
             return
-        print(json.dumps(status), flush=True)
+        print(json.dumps(status) if as_json else status_line(status), flush=True)
         if status.get('state') in FINAL_STATES:
             final.append(status)
 
-    node.create_subscription(String, topic, on_status, STATUS_QOS)
-    deadline = time.monotonic() + timeout
-    while not final and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    node.create_subscription(String, topic, on_status, qos.STATUS)
+    spin_until(node, lambda: final, timeout)
     return final[0] if final else None
 
 
-def say(argv=None) -> int:
+def say(argv, ros_args=()) -> int:
     parser = argparse.ArgumentParser(prog='say', description='Send a verbal command to grounding_net.')
     parser.add_argument('command', help='e.g. "USE KNIFE"')
-    parser.add_argument('--topic', default='/grounding/command')
-    parser.add_argument('--status-topic', default='/grounding/status')
+    parser.add_argument('--topic', default='grounding/command', help='relative names follow __ns')
+    parser.add_argument('--status-topic', default='grounding/status')
     parser.add_argument('--timeout', type=float, default=60.0, help='seconds to wait for done')
     parser.add_argument('--no-wait', action='store_true', help='publish and return')
+    parser.add_argument('--json', action='store_true', help='print each status as its raw JSON line')
     args = parser.parse_args(argv)
-    with client_node('say') as node:
+    with client_node('say', ros_args) as node:
         try:
             since = time.time()
             if not args.no_wait:
                 # Subscribe before publishing so the "accepted" status cannot be missed.
-                node.create_subscription(String, args.status_topic, lambda _: None, STATUS_QOS)
+                node.create_subscription(String, args.status_topic, lambda _: None, qos.STATUS)
             publish_string(node, args.topic, args.command, timeout=15.0)
         except TimeoutError as err:
             print(err, file=sys.stderr)
@@ -95,22 +78,22 @@ def say(argv=None) -> int:
         if args.no_wait:
             time.sleep(0.2)  # let the reliable writer deliver before the process exits
             return 0
-        final = follow_status(node, args.status_topic, args.command, since, args.timeout)
+        final = follow_status(node, args.status_topic, args.command, since, args.timeout, args.json)
     if final is None:
         print(f'no final status for {args.command!r} within {args.timeout:.0f} s', file=sys.stderr)
         return 2
     return 0 if final['state'] == 'done' else 1
 
 
-def place(argv=None) -> int:
+def place(argv, ros_args=()) -> int:
     parser = argparse.ArgumentParser(prog='place', description='Place a tool on the simulated table.')
     parser.add_argument('tool', help='a tool name (KNIFE ...) or NONE to clear the table')
     parser.add_argument('pose', nargs='*', type=float, help='optional x y [yaw] in metres / radians')
-    parser.add_argument('--topic', default='/sim/object')
+    parser.add_argument('--topic', default='sim/object')
     args = parser.parse_args(argv)
     if len(args.pose) not in (0, 2, 3):
         parser.error('give no pose, "x y" or "x y yaw"')
-    with client_node('place') as node:
+    with client_node('place', ros_args) as node:
         try:
             publish_string(node, args.topic, ' '.join([args.tool] + [repr(v) for v in args.pose]), 15.0)
         except TimeoutError as err:
@@ -120,13 +103,13 @@ def place(argv=None) -> int:
     return 0
 
 
-def wait_graph(argv=None) -> int:
+def wait_graph(argv, ros_args=()) -> int:
     """Wait until the named nodes are on the graph (what run_graph.sh waits for)."""
     parser = argparse.ArgumentParser(prog='wait-graph', description='Wait until nodes are up.')
     parser.add_argument('nodes', nargs='+')
     parser.add_argument('--timeout', type=float, default=60.0)
     args = parser.parse_args(argv)
-    with client_node('wait_graph') as node:
+    with client_node('wait_graph', ros_args) as node:
         deadline = time.monotonic() + args.timeout
         missing = set(args.nodes)
         while missing and time.monotonic() < deadline:
@@ -135,7 +118,7 @@ def wait_graph(argv=None) -> int:
         # Names come before the nodes' readers are discovered; the network must hear the
         # detector before a first command can find a tool in view.
         while time.monotonic() < deadline and not missing and 'grounding_net' in args.nodes \
-                and node.count_subscribers('/object_detector/features') == 0:
+                and node.count_subscribers('object_detector/features') == 0:
             rclpy.spin_once(node, timeout_sec=0.2)
     if missing:
         print(f'not up after {args.timeout:.0f} s: {", ".join(sorted(missing))}', file=sys.stderr)
@@ -145,11 +128,14 @@ def wait_graph(argv=None) -> int:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    # ROS arguments (--ros-args -r __ns:=/robot ...) go to rclpy, the rest to argparse.
+    plain = remove_ros_args(['user_commands', *argv])[1:]
     commands = {'say': say, 'place': place, 'wait-graph': wait_graph}
-    if not argv or argv[0] not in commands:
-        print('usage: python -m grounding_net.user_commands {say,place,wait-graph} ...', file=sys.stderr)
+    if not plain or plain[0] not in commands:
+        print('usage: python -m grounding_net.user_commands {say,place,wait-graph} ... [--ros-args ...]',
+              file=sys.stderr)
         return 2
-    return commands[argv[0]](argv[1:])
+    return commands[plain[0]](plain[1:], argv)
 
 
 if __name__ == '__main__':

@@ -10,6 +10,8 @@ import re
 from dataclasses import dataclass
 
 FILLER_WORDS = frozenset({'WITH', 'A', 'AN', 'THE'})
+WORD_ECHO_LIMIT = 24   # characters of one unknown word repeated in a reason
+WORDS_ECHO_LIMIT = 5   # distinct unknown words repeated in a reason; the rest are counted
 _BRACKETED = re.compile(r'\[[^\]]*\]')
 
 
@@ -41,12 +43,12 @@ def parse_command(text: str, action_words, object_words) -> VerbalCommand:
     unknown = [w for w in words if w not in actions and w not in objects]
     if unknown:
         raise CommandError(
-            f'unknown word{"s" if len(unknown) > 1 else ""} {", ".join(unknown)}; '
+            f'unknown word{"s" if len(unknown) > 1 else ""} {_some_words(unknown)}; '
             f'known action words: {", ".join(actions)}; known object words: {", ".join(objects)}')
     if len(words) != 2:
         raise CommandError(
             f'expected two content words (an action word then an object word), got {len(words)}: '
-            f'{" ".join(words) or "(none)"}')
+            f'{_some_words(words, " ") or "(none)"}')
     action, obj = words
     if action in objects and obj in actions:
         raise CommandError(f'word order: the action word comes first ("{obj} {action}")')
@@ -55,3 +57,12 @@ def parse_command(text: str, action_words, object_words) -> VerbalCommand:
     if obj not in objects:
         raise CommandError(f'{obj} is not an object word; known object words: {", ".join(objects)}')
     return VerbalCommand(action, obj)
+
+
+def _some_words(words, separator: str = ', ') -> str:
+    """The distinct words, each cut to WORD_ECHO_LIMIT, at most WORDS_ECHO_LIMIT of them: a
+    reason names the problem without echoing a flood back."""
+    distinct = list(dict.fromkeys(words))
+    shown = [w if len(w) <= WORD_ECHO_LIMIT else w[:WORD_ECHO_LIMIT] + '...' for w in distinct[:WORDS_ECHO_LIMIT]]
+    more = len(distinct) - len(shown)
+    return separator.join(shown) + (f' and {more} more' if more > 0 else '')

@@ -31,7 +31,7 @@ from icub_sim.world import PLACEMENT_X, PLACEMENT_Y, TABLE_TOP_Z, World
 
 from object_detector.calibrate import DEFAULT_MODEL_PATH
 from object_detector.detector import ObjectDetector, Status
-from object_detector.eye_kinematics import EyeKinematics
+from perception_geometry.eye_kinematics import EyeKinematics
 from object_detector.shape_model import ShapeModel
 
 from .closed_loop import ClosedLoop, make_tracker

@@ -16,8 +16,8 @@ from icub_sim.robot import NECK_JOINTS
 from icub_sim.world import TABLE_TOP_Z, World
 
 from object_detector.detector import ObjectDetector, Status
-from object_detector.eye_kinematics import EyeKinematics
-from object_detector.table_geometry import TablePlane
+from perception_geometry.eye_kinematics import EyeKinematics
+from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, TablePlane
 
 from .control import HeadTracker, TrackerParams
 from .gaze import PITCH, YAW, solve_gaze
@@ -54,7 +54,7 @@ class Trial:
 
 
 def make_tracker(kinematics: EyeKinematics, camera_matrix, limits: dict,
-                 params: TrackerParams = TrackerParams(), plane_height: float = TABLE_TOP_Z + 0.012):
+                 params: TrackerParams = TrackerParams(), plane_height: float = TABLE_TOP_Z + TOOL_TOP_HEIGHT):
     plane = TablePlane(camera_matrix, plane_height)
 
     def solve(neck, pixel, centre):

@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from object_detector.table_geometry import EyePose, TablePlane
+from perception_geometry.table_geometry import EyePose, TablePlane
 
 PITCH, YAW = 'neck_pitch', 'neck_yaw'
 EyePoseFn = Callable[[dict], EyePose]

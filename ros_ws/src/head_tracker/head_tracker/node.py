@@ -5,64 +5,64 @@ Follows /object_detector/target (pixel centroid) with the neck: gaze shifts on
 angles from gaze.solve_gaze with the iCub's URDF kinematics. The neck angles each frame was
 taken with come from /icub/joint_states (by the target's stamp). Wiring only.
 """
-import math
-
-import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, JointState
 
+from icub_ros import qos
+from icub_ros.images import ImageConversionError, intrinsics_from_camera_info
+from icub_ros.node_main import main_for
+from icub_ros.params import declare
+from icub_ros.stamps import stamp_seconds
 from icub_sim.camera import CameraIntrinsics
-from icub_sim.robot import NECK_JOINTS, TORSO_JOINTS
+from icub_sim.robot import DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TABLE_TOP_Z
-
-from object_detector.eye_kinematics import EyeKinematics
-from object_detector.joint_history import JointHistory, stamp_seconds
-from object_detector.table_geometry import TablePlane
+from perception_geometry.eye_kinematics import EyeKinematics
+from perception_geometry.joint_history import JointHistory
+from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, TablePlane
 
 from .control import HeadTracker, TargetError, TrackerParams
 from .gaze import PITCH, YAW, solve_gaze
 
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 WARN_PERIOD_S = 5.0
+TICK_PERIOD_S = 0.05  # the tracker notices a lost target within this
 
 
 class HeadTrackerNode(Node):
     def __init__(self):
         super().__init__('head_tracker')
-        declare = lambda name, default: self.declare_parameter(name, default).value  # noqa: E731
-        topics = {key: declare(f'{key}_topic', default) for key, default in (
-            ('target', '/object_detector/target'), ('joint_states', '/icub/joint_states'),
-            ('camera_info', '/icub/camera/camera_info'), ('command', '/icub/head/command'))}
+        param = lambda name, default, text, **kw: declare(self, name, default, text, **kw)  # noqa: E731
         base = TrackerParams()
         intrinsics = CameraIntrinsics()
         self.params = TrackerParams(
             centre=(intrinsics.cx, intrinsics.cy),
-            deadband_px=declare('deadband_px', base.deadband_px),
-            move_duration=declare('move_duration', base.move_duration),
-            max_step=declare('max_step', base.max_step),
-            min_step=declare('min_step', base.min_step),
-            lost_timeout=declare('lost_timeout', base.lost_timeout))
-        self.plane_height = declare('table_top_z', TABLE_TOP_Z) + declare('tool_top_height', 0.012)
-        self.kinematics = EyeKinematics.load(declare('model', 'iCubGazeboV2_7'))
+            deadband_px=param('deadband_px', base.deadband_px,
+                              'px: the target within this of the image centre needs no gaze shift', minimum=0.0),
+            move_duration=param('move_duration', base.move_duration,
+                                's: the time the neck is given for one gaze shift', minimum=0.0),
+            max_step=param('max_step', base.max_step, 'rad: largest gaze shift per joint', minimum=0.0),
+            min_step=param('min_step', base.min_step, 'rad: smaller shifts are not sent', minimum=0.0),
+            lost_timeout=param('lost_timeout', base.lost_timeout,
+                               's without a target before it counts as lost', minimum=0.0))
+        self.plane_height = (param('table_top_z', TABLE_TOP_Z, 'm: height of the table top in the robot root frame')
+                             + param('tool_top_height', TOOL_TOP_HEIGHT,
+                                     'm: height above the table of the plane tools are measured on', minimum=0.0))
+        self.kinematics = EyeKinematics.load(param('model', DEFAULT_MODEL,
+                                                   'icub-models robot whose head kinematics are used'))
         limits = {j: self.kinematics.robot.limits(j) for j in (PITCH, YAW)}
         self.plane = TablePlane(intrinsics.matrix(), self.plane_height)
         self.tracker = HeadTracker(self._solve, limits, self.params)
         self.joints = JointHistory(NECK_JOINTS + TORSO_JOINTS)
         self._warned_at: dict[str, float] = {}
 
-        self.command_pub = self.create_publisher(JointState, topics['command'], COMMAND_QOS)
-        self.create_subscription(PointStamped, topics['target'], self._on_target, qos_profile_sensor_data)
-        self.create_subscription(JointState, topics['joint_states'], self._on_joint_state,
-                                 qos_profile_sensor_data)
-        self.create_subscription(CameraInfo, topics['camera_info'], self._on_camera_info,
-                                 qos_profile_sensor_data)
-        self.create_timer(0.05, self._on_tick)
-        self.get_logger().info(f'tracking {topics["target"]} with gaze shifts of '
-                               f'{self.params.move_duration:g} s on {topics["command"]}')
+        self.command_pub = self.create_publisher(JointState, 'icub/head/command', qos.COMMAND)
+        self.create_subscription(PointStamped, 'object_detector/target', self._on_target, qos.SENSOR_SUBSCRIBER)
+        self.create_subscription(JointState, 'icub/joint_states', self._on_joint_state, qos.SENSOR_SUBSCRIBER)
+        self.create_subscription(CameraInfo, 'icub/camera/camera_info', self._on_camera_info,
+                                 qos.SENSOR_SUBSCRIBER)
+        self.create_timer(TICK_PERIOD_S, self._on_tick)
+        self.get_logger().info(f'tracking {self.resolve_topic_name("object_detector/target")} with gaze shifts '
+                               f'of {self.params.move_duration:g} s on {self.resolve_topic_name("icub/head/command")}')
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -74,12 +74,14 @@ class HeadTrackerNode(Node):
         self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position))
 
     def _on_camera_info(self, msg: CameraInfo):
-        k = list(msg.k)
-        if msg.width == 0 or not all(math.isfinite(v) for v in k) or k[0] <= 0:
+        try:
+            seen = intrinsics_from_camera_info(msg)
+        except ImageConversionError as err:
+            self._warn('camera_info', f'ignoring camera_info: {err}')
             return
-        centre = (k[2], k[5])
-        if centre != self.params.centre or k[0] != self.plane.camera_matrix[0, 0]:
-            self.plane = TablePlane(np.array(k, float).reshape(3, 3), self.plane_height)
+        centre = (seen.cx, seen.cy)
+        if centre != self.params.centre or seen.fx != self.plane.camera_matrix[0, 0]:
+            self.plane = TablePlane(seen.matrix(), self.plane_height)
             self.params = TrackerParams(centre, self.params.deadband_px, self.params.move_duration,
                                         self.params.max_step, self.params.min_step, self.params.lost_timeout)
             self.tracker.params = self.params
@@ -120,13 +122,4 @@ class HeadTrackerNode(Node):
         return super().destroy_node()
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = HeadTrackerNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+main = main_for(HeadTrackerNode, 'head_tracker')

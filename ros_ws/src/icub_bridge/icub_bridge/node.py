@@ -5,89 +5,105 @@ and the neck, and /sim/object strings that put a tool on the table. The node onl
 topics, parameters and QoS to BridgeCore (simulation.py); a bad message gets one log line
 and changes nothing.
 """
+import dataclasses
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 
+from icub_ros import paths, qos
+from icub_ros.images import camera_info_msg, image_msg
+from icub_ros.node_main import StartupError, main_for
+from icub_ros.params import declare
+from icub_ros.stamps import stamp_from_seconds
 from icub_sim.render_process import RenderError
+from icub_sim.robot import DEFAULT_MODEL
 
 from .commands import CommandError
-from .conversion import (ConversionError, camera_info_msg, image_to_msg, joint_command_from_msg,
-                         joint_state_msg)
+from .conversion import ConversionError, joint_command_from_msg, joint_state_msg
 from .simulation import NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
 
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 RENDER_RESTART_PERIOD_S = 5.0
 
 
 class ICubBridge(Node):
     def __init__(self):
         super().__init__('icub_bridge')
-        home, home_source = home_arm_positions(self.declare_parameter('dataset_path', '').value)
+        param = lambda name, default, text, **kw: declare(self, name, default, text, **kw)  # noqa: E731
+        dataset_path = param('dataset_path', '', 'data set whose recorded home pose the arm starts in; '
+                             'empty: the installed data/dataset_v1.json')
+        home, home_source = home_arm_positions(dataset_path or paths.share_file('icub_bridge', paths.DATASET))
         config = BridgeConfig(
-            model=self.declare_parameter('model', 'iCubGazeboV2_7').value,
-            lexicon_path=self.declare_parameter('lexicon_path', '').value or None,
-            start_arm=tuple(self.declare_parameter('start_arm', list(home)).value),
-            start_neck=tuple(self.declare_parameter('start_neck', list(NECK_ZERO)).value),
-            arm_duration=self.declare_parameter('arm_move_time', 1.0).value,
-            neck_duration=self.declare_parameter('neck_move_time', 0.75).value,
-            camera_period=1.0 / self._rate('camera_rate', 15.0),
-            cull_hidden=self.declare_parameter('cull_hidden_meshes', True).value)
-        control_rate = self._rate('control_rate', 100.0)
-        joint_state_rate = self._rate('joint_state_rate', 100.0)
-        self.camera_frame = self.declare_parameter('camera_frame_id', 'head_camera_optical').value
-        topics = {key: self.declare_parameter(f'{key}_topic', default).value for key, default in (
-            ('joint_states', '/icub/joint_states'), ('image', '/icub/camera/image_raw'),
-            ('camera_info', '/icub/camera/camera_info'), ('arm_command', '/icub/right_arm/command'),
-            ('head_command', '/icub/head/command'), ('object', '/sim/object'),
-            ('grasp', '/icub/right_hand/grasp'))}
-
-        self.core = BridgeCore.create(config)
+            model=param('model', DEFAULT_MODEL, 'icub-models robot to simulate'),
+            lexicon_path=param('lexicon_path', '', 'lexicon JSON with the tools; empty: the installed one')
+            or str(paths.share_file('icub_bridge', paths.LEXICON)),
+            start_arm=tuple(param('start_arm', list(home), 'rad: the 7 right-arm joints at start')),
+            start_neck=tuple(param('start_neck', list(NECK_ZERO), 'rad: neck pitch, roll, yaw at start')),
+            arm_duration=param('arm_move_time', 1.0, 's: the arm reaches a set-point in this', minimum=0.0),
+            neck_duration=param('neck_move_time', 0.75, 's: the neck reaches a set-point in this', minimum=0.0),
+            camera_period=1.0 / param('camera_rate', 15.0, 'Hz: camera frames', minimum=0.1, maximum=240.0),
+            cull_hidden=param('cull_hidden_meshes', True, 'skip meshes the eye cannot see when rendering'),
+            real_time_factor=param('real_time_factor', 1.0, 'simulated seconds per wall second (0.5: half '
+                                   'speed); rates below are per simulated second', minimum=0.01, maximum=100.0))
+        # Rates are per simulated second: at half speed the camera and the joint stream go out
+        # half as often on the wall clock, and as often as ever in the graph's (sim) time.
+        config = dataclasses.replace(config, camera_period=config.camera_period / config.real_time_factor)
+        control_rate = param('control_rate', 100.0, 'Hz: physics service and control ticks', minimum=1.0,
+                             maximum=1000.0)
+        joint_state_rate = param('joint_state_rate', 100.0, 'Hz: icub/joint_states', minimum=1.0, maximum=1000.0)
+        self.camera_frame = param('camera_frame_id', 'head_camera_optical', 'frame_id of the camera images')
+        try:
+            self.core = BridgeCore.create(config)
+        except ValueError as err:  # a bad start pose or lexicon: say which
+            raise StartupError(str(err)) from err
         self.intrinsics = self.core.world.camera.intrinsics
         self._render_failed_at = None
 
-        self.joint_pub = self.create_publisher(JointState, topics['joint_states'], qos_profile_sensor_data)
-        self.image_pub = self.create_publisher(Image, topics['image'], qos_profile_sensor_data)
-        self.info_pub = self.create_publisher(CameraInfo, topics['camera_info'], qos_profile_sensor_data)
-        self.create_subscription(JointState, topics['arm_command'],
-                                 lambda msg: self._on_joint_command(msg, self.core.command_arm,
-                                                                    topics['arm_command']), COMMAND_QOS)
-        self.create_subscription(JointState, topics['head_command'],
-                                 lambda msg: self._on_joint_command(msg, self.core.command_neck,
-                                                                    topics['head_command']), COMMAND_QOS)
-        self.create_subscription(String, topics['object'],
-                                 lambda msg: self._on_object(msg, topics['object']), COMMAND_QOS)
-        self.create_subscription(String, topics['grasp'],
-                                 lambda msg: self._on_grasp(msg, topics['grasp']), COMMAND_QOS)
-        self.create_timer(1.0 / control_rate, self._on_control_tick)
-        self.create_timer(1.0 / joint_state_rate, self._publish_joint_state)
+        # A driver publishes its streams reliable (REP-2003): best-effort and reliable
+        # subscribers can both connect.
+        self.joint_pub = self.create_publisher(JointState, 'icub/joint_states', qos.SENSOR_PUBLISHER)
+        self.image_pub = self.create_publisher(Image, 'icub/camera/image_raw', qos.SENSOR_PUBLISHER)
+        self.info_pub = self.create_publisher(CameraInfo, 'icub/camera/camera_info', qos.SENSOR_PUBLISHER)
+        for topic, apply in (('icub/right_arm/command', self.core.command_arm),
+                             ('icub/head/command', self.core.command_neck)):
+            self.create_subscription(JointState, topic, self._joint_command_handler(apply, topic), qos.COMMAND)
+        self.create_subscription(String, 'sim/object', self._on_object, qos.COMMAND)
+        self.create_subscription(String, 'icub/right_hand/grasp', self._on_grasp, qos.COMMAND)
+        # /clock is the physics time (REP's simulated time): nodes with use_sim_time follow it.
+        self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos.SENSOR_PUBLISHER)
+        self.sim_stamps = bool(self.get_parameter('use_sim_time').value)
+        # The bridge drives physics from the wall clock, so its own timers must not wait for
+        # the sim time they make (with use_sim_time, ROS-clock timers would never fire).
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0 / control_rate, self._on_control_tick, clock=wall)
+        self.create_timer(1.0 / (joint_state_rate * config.real_time_factor), self._publish_joint_state,
+                          clock=wall)
         if config.start_arm == tuple(home):
             self.get_logger().info(f'start pose: the hand at home, from the {home_source}')
         self.get_logger().info(
             f'simulating {config.model}: joint states at {joint_state_rate:g} Hz, camera at '
-            f'{1.0 / config.camera_period:g} Hz, physics in real time at 240 Hz')
-
-    def _rate(self, name, default):
-        rate = self.declare_parameter(name, default).value
-        if not rate > 0:
-            raise ValueError(f'parameter {name} must be a positive rate in Hz, got {rate}')
-        return rate
+            f'{1.0 / (config.camera_period * config.real_time_factor):g} Hz, physics at 240 Hz, '
+            f'{config.real_time_factor:g} x real time, /clock from physics'
+            f'{", stamps in sim time" if self.sim_stamps else ""}')
 
     # --- timers -------------------------------------------------------------------------
+    def _stamp(self):
+        """Now in the graph's time: physics time with use_sim_time (what /clock says), else
+        the node's clock."""
+        return stamp_from_seconds(self.core.sim_time) if self.sim_stamps else self.get_clock().now().to_msg()
+
     def _on_control_tick(self):
         now = time.monotonic()
-        self.core.advance(now)
+        if self.core.advance(now):
+            self.clock_pub.publish(ClockMsg(clock=stamp_from_seconds(self.core.sim_time)))
         self._service_camera(now)
 
     def _publish_joint_state(self):
         names, positions, velocities = self.core.joint_state()
-        self.joint_pub.publish(joint_state_msg(names, positions, velocities,
-                                               self.get_clock().now().to_msg()))
+        self.joint_pub.publish(joint_state_msg(names, positions, velocities, self._stamp()))
 
     def _service_camera(self, now):
         if self._render_failed_at is not None:
@@ -97,26 +113,28 @@ class ICubBridge(Node):
             self.core.restart_renderer()
             self._render_failed_at = None
         try:
-            frame = self.core.service_camera(now, self.get_clock().now().to_msg())
+            frame = self.core.service_camera(now, self._stamp())
         except RenderError as err:
             self.get_logger().error(f'camera: {err}; no frames until the render worker restarts')
             self._render_failed_at = now
             return
         if frame is not None:
-            self.image_pub.publish(image_to_msg(frame.rgb, frame.tag, self.camera_frame))
+            self.image_pub.publish(image_msg(frame.rgb, frame.tag, self.camera_frame))
             self.info_pub.publish(camera_info_msg(self.intrinsics, frame.tag, self.camera_frame))
 
     # --- subscriptions ------------------------------------------------------------------
-    def _on_joint_command(self, msg, apply, topic):
-        try:
-            command = apply(*joint_command_from_msg(msg))
-        except (ConversionError, CommandError) as err:
-            self.get_logger().error(f'rejected {topic}: {err}; nothing changed')
-            return
-        for warning in command.warnings:
-            self.get_logger().warning(f'{topic}: {warning}')
+    def _joint_command_handler(self, apply, topic):
+        def on_joint_command(msg):
+            try:
+                command = apply(*joint_command_from_msg(msg))
+            except (ConversionError, CommandError) as err:
+                self.get_logger().error(f'rejected {topic}: {err}; nothing changed')
+                return
+            for warning in command.warnings:
+                self.get_logger().warning(f'{topic}: {warning}')
+        return on_joint_command
 
-    def _on_object(self, msg, topic):
+    def _on_object(self, msg, topic='sim/object'):
         try:
             command = self.core.place_object(msg.data)
         except (CommandError, ValueError, KeyError) as err:
@@ -127,7 +145,7 @@ class ICubBridge(Node):
         else:
             self.get_logger().info(f'placed {command.tool} on the table')
 
-    def _on_grasp(self, msg, topic):
+    def _on_grasp(self, msg, topic='icub/right_hand/grasp'):
         try:
             outcome = self.core.grip(msg.data)
         except CommandError as err:
@@ -140,19 +158,4 @@ class ICubBridge(Node):
         return super().destroy_node()
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = ICubBridge()
-        except ValueError as err:  # a bad parameter or lexicon: say which, no traceback
-            rclpy.logging.get_logger('icub_bridge').fatal(str(err))
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+main = main_for(ICubBridge, 'icub_bridge')

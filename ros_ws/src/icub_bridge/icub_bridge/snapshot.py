@@ -13,16 +13,16 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
+from icub_ros import qos
+from icub_ros.clients import spin_until
+from icub_ros.images import image_to_rgb
 from icub_sim.robot import ARM_JOINTS
 
-from .conversion import msg_to_image
 from .simulation import home_arm_positions
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 REACHED_RAD = 0.01
 
 
@@ -31,23 +31,18 @@ class SnapshotClient(Node):
         super().__init__('icub_snapshot')
         self.joints = None
         self.frames = []  # (receive time, Image)
-        self.create_subscription(JointState, '/icub/joint_states', self._on_joints, qos_profile_sensor_data)
-        self.create_subscription(Image, '/icub/camera/image_raw',
+        self.create_subscription(JointState, 'icub/joint_states', self._on_joints, qos.SENSOR_SUBSCRIBER)
+        self.create_subscription(Image, 'icub/camera/image_raw',
                                  lambda msg: self.frames.append((time.monotonic(), msg)),
-                                 qos_profile_sensor_data)
-        self.object_pub = self.create_publisher(String, '/sim/object', RELIABLE)
-        self.arm_pub = self.create_publisher(JointState, '/icub/right_arm/command', RELIABLE)
+                                 qos.SENSOR_SUBSCRIBER)
+        self.object_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
+        self.arm_pub = self.create_publisher(JointState, 'icub/right_arm/command', qos.COMMAND)
 
     def _on_joints(self, msg):
         self.joints = dict(zip(msg.name, msg.position))
 
     def spin_until(self, predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            rclpy.spin_once(self, timeout_sec=0.05)
-        return predicate()
+        return spin_until(self, predicate, timeout)
 
 
 def arm_error(joints, targets):
@@ -83,7 +78,7 @@ def run(client: SnapshotClient, args) -> int:
     if not client.spin_until(lambda: client.frames[-1][0] > asked, args.settle + args.timeout):
         log.error('no camera frame after the scene settled')
         return 1
-    save_png(msg_to_image(client.frames[-1][1]), Path(args.out))
+    save_png(image_to_rgb(client.frames[-1][1]), Path(args.out))
     log.info(f'saved the camera frame to {args.out}')
     return 0
 

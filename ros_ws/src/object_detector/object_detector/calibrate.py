@@ -20,10 +20,10 @@ from icub_sim.world import PLACEMENT_X, PLACEMENT_Y, TABLE_TOP_Z, World
 
 from .descriptors import NAMES
 from .detector import DetectorParams, measure_silhouette
-from .eye_kinematics import EyeKinematics
+from perception_geometry.eye_kinematics import EyeKinematics
 from .segmentation import find_tool
 from .shape_model import ShapeModel
-from .table_geometry import TablePlane
+from perception_geometry.table_geometry import TablePlane
 
 DEFAULT_MODEL_PATH = repo_root() / 'data' / 'perception' / 'shape_model.json'
 

@@ -11,7 +11,7 @@ import math
 import cv2
 import numpy as np
 
-from .table_geometry import TopView
+from perception_geometry.table_geometry import TopView
 
 NAMES = ('log_area_cm2', 'holes', 'hole_fraction', 'solidity', 'extent', 'log_long_mm',
          'log_short_mm', 'hu1', 'hu2', 'hu3', 'hu4', 'deep_concavities', 'compactness')

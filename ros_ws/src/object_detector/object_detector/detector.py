@@ -21,7 +21,7 @@ from .colours import circular_mean_hue, colour_classes, nearest_colour
 from .descriptors import DescriptorError, describe
 from .segmentation import Blob, SegmentationParams, find_tool, hsv_planes
 from .shape_model import ShapeModel
-from .table_geometry import EyePose, TablePlane
+from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, EyePose, TablePlane
 
 
 class Status(enum.Enum):
@@ -36,7 +36,7 @@ class Status(enum.Enum):
 @dataclass(frozen=True)
 class DetectorParams:
     segmentation: SegmentationParams = field(default_factory=SegmentationParams)
-    tool_top_height: float = 0.012   # m above the table: most tools' top faces lie here
+    tool_top_height: float = TOOL_TOP_HEIGHT   # m above the table (the plane measured on)
     metres_per_px: float = 0.001     # top-view resolution
     top_view_margin: float = 0.01    # m around the blob
     max_top_view_px: int = 600

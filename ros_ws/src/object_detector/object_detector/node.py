@@ -8,87 +8,92 @@ only wires topics, parameters and QoS to it.
 import json
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float32MultiArray, String
 
+from icub_ros import paths, qos
+from icub_ros.images import ImageConversionError, image_msg, image_to_rgb, intrinsics_from_camera_info
+from icub_ros.node_main import StartupError, main_for
+from icub_ros.params import declare
+from icub_ros.stamps import stamp_seconds
 from icub_sim.camera import CameraIntrinsics
-from icub_sim.lexicon import load_lexicon
-from icub_sim.robot import NECK_JOINTS, TORSO_JOINTS
+from icub_sim.lexicon import LexiconError, load_lexicon
+from icub_sim.robot import DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TABLE_TOP_Z
+from perception_geometry.eye_kinematics import EyeKinematics
+from perception_geometry.joint_history import JointHistory
 
-from .calibrate import DEFAULT_MODEL_PATH
 from .descriptors import NAMES
 from .detector import DetectorParams, ObjectDetector, Status, segmented_image
-from .eye_kinematics import EyeKinematics
-from .image_conversion import ImageConversionError, fill_image, image_to_rgb
-from .joint_history import JointHistory, stamp_seconds
 from .segmentation import SegmentationParams
-from .shape_model import ShapeModel
+from .shape_model import ShapeModel, ShapeModelError
 
-LATEST_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WARN_PERIOD_S = 5.0
 
 
 class ObjectDetectorNode(Node):
     def __init__(self):
         super().__init__('object_detector')
-        declare = lambda name, default: self.declare_parameter(name, default).value  # noqa: E731
-        topics = {key: declare(f'{key}_topic', default) for key, default in (
-            ('image', '/icub/camera/image_raw'), ('camera_info', '/icub/camera/camera_info'),
-            ('joint_states', '/icub/joint_states'), ('features', '/object_detector/features'),
-            ('target', '/object_detector/target'), ('segmented', '/object_detector/segmented'),
-            ('status', '/object_detector/status'))}
+        param = lambda name, default, text, **kw: declare(self, name, default, text, **kw)  # noqa: E731
         seg = SegmentationParams()
         segmentation = SegmentationParams(**{
-            name: int(declare(name, getattr(seg, name))) for name in seg.__dataclass_fields__})
+            name: param(name, getattr(seg, name), f'segmentation: {name} (see segmentation.py)', minimum=0)
+            for name in seg.__dataclass_fields__})
         base = DetectorParams()
         params = DetectorParams(
             segmentation=segmentation,
-            tool_top_height=declare('tool_top_height', base.tool_top_height),
-            max_hue_distance=declare('max_hue_distance', base.max_hue_distance),
-            max_shape_distance=declare('max_shape_distance', base.max_shape_distance))
-        self.publish_segmented = declare('publish_segmented', True)
-        lexicon = load_lexicon(declare('lexicon_path', '') or None)
-        model_path = declare('shape_model', '') or str(DEFAULT_MODEL_PATH)
-        shape_model = ShapeModel.load(model_path, lexicon.shapes, NAMES)
+            tool_top_height=param('tool_top_height', base.tool_top_height,
+                                  'm: height above the table of the plane tools are measured on', minimum=0.0),
+            max_hue_distance=param('max_hue_distance', base.max_hue_distance,
+                                   'largest hue distance (0..256) to a lexicon colour', minimum=0.0),
+            max_shape_distance=param('max_shape_distance', base.max_shape_distance,
+                                     'largest scaled descriptor distance to a shape prototype', minimum=0.0))
+        self.publish_segmented = param('publish_segmented', True,
+                                       'publish object_detector/segmented when someone subscribes')
+        lexicon_path = param('lexicon_path', '', 'lexicon JSON file; empty: the installed data/lexicon.json')
+        model_path = param('shape_model', '', 'shape model JSON; empty: the installed one') or str(
+            paths.share_file('object_detector', paths.SHAPE_MODEL))
+        table_top_z = param('table_top_z', TABLE_TOP_Z, 'm: height of the table top in the robot root frame')
+        robot_model = param('model', DEFAULT_MODEL, 'icub-models robot whose head kinematics are used')
+        try:
+            lexicon = load_lexicon(lexicon_path or paths.share_file('object_detector', paths.LEXICON))
+            shape_model = ShapeModel.load(model_path, lexicon.shapes, NAMES)
+        except (LexiconError, ShapeModelError) as err:
+            raise StartupError(str(err)) from err
         self.intrinsics = CameraIntrinsics()
-        self.detector = ObjectDetector(lexicon, shape_model, self.intrinsics.matrix(),
-                                       declare('table_top_z', TABLE_TOP_Z), params)
-        self.kinematics = EyeKinematics.load(declare('model', 'iCubGazeboV2_7'))
+        self.detector = ObjectDetector(lexicon, shape_model, self.intrinsics.matrix(), table_top_z, params)
+        self.kinematics = EyeKinematics.load(robot_model)
         self.joints = JointHistory(NECK_JOINTS + TORSO_JOINTS)
         self._last_status = None
         self._warned_at: dict[str, float] = {}
 
-        self.features_pub = self.create_publisher(Float32MultiArray, topics['features'], LATEST_QOS)
-        self.status_pub = self.create_publisher(String, topics['status'], LATEST_QOS)
-        self.target_pub = self.create_publisher(PointStamped, topics['target'], qos_profile_sensor_data)
-        self.segmented_pub = self.create_publisher(Image, topics['segmented'], qos_profile_sensor_data)
-        self.create_subscription(Image, topics['image'], self._on_image, qos_profile_sensor_data)
-        self.create_subscription(CameraInfo, topics['camera_info'], self._on_camera_info,
-                                 qos_profile_sensor_data)
-        self.create_subscription(JointState, topics['joint_states'], self._on_joint_state,
-                                 qos_profile_sensor_data)
+        self.features_pub = self.create_publisher(Float32MultiArray, 'object_detector/features', qos.LATEST)
+        self.status_pub = self.create_publisher(String, 'object_detector/status', qos.LATEST)
+        self.target_pub = self.create_publisher(PointStamped, 'object_detector/target', qos.SENSOR_PUBLISHER)
+        self.segmented_pub = self.create_publisher(Image, 'object_detector/segmented', qos.SENSOR_PUBLISHER)
+        self.create_subscription(Image, 'icub/camera/image_raw', self._on_image, qos.SENSOR_SUBSCRIBER)
+        self.create_subscription(CameraInfo, 'icub/camera/camera_info', self._on_camera_info,
+                                 qos.SENSOR_SUBSCRIBER)
+        self.create_subscription(JointState, 'icub/joint_states', self._on_joint_state, qos.SENSOR_SUBSCRIBER)
         self.get_logger().info(f'shape model {model_path} ({len(shape_model.labels)} views); '
-                               f'watching {topics["image"]}')
+                               f'watching {self.resolve_topic_name("icub/camera/image_raw")}')
 
     # --- inputs -------------------------------------------------------------------------
     def _on_joint_state(self, msg: JointState):
         self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position))
 
     def _on_camera_info(self, msg: CameraInfo):
-        k = np.array(msg.k, float).reshape(3, 3)
-        if msg.width == 0 or msg.height == 0 or not np.all(np.isfinite(k)) or k[0, 0] <= 0:
-            self._warn('camera_info', f'ignoring camera_info {msg.width}x{msg.height} with K={list(msg.k)}')
+        try:
+            seen = intrinsics_from_camera_info(msg)
+        except ImageConversionError as err:
+            self._warn('camera_info', f'ignoring camera_info: {err}')
             return
-        if (msg.width, msg.height) != (self.intrinsics.width, self.intrinsics.height) or not np.allclose(
+        k = seen.matrix()
+        if (seen.width, seen.height) != (self.intrinsics.width, self.intrinsics.height) or not np.allclose(
                 k, self.intrinsics.matrix()):
-            self.intrinsics = CameraIntrinsics(msg.width, msg.height, k[0, 0], k[1, 1], k[0, 2], k[1, 2])
+            self.intrinsics = CameraIntrinsics(seen.width, seen.height, seen.fx, seen.fy, seen.cx, seen.cy)
             self.detector.set_camera_matrix(k)
             self.get_logger().info(f'camera model from camera_info: {msg.width}x{msg.height}, '
                                    f'fx={k[0, 0]:.2f} fy={k[1, 1]:.2f} cx={k[0, 2]:.1f} cy={k[1, 2]:.1f}')
@@ -120,7 +125,8 @@ class ObjectDetectorNode(Node):
             self.features_pub.publish(Float32MultiArray())  # empty: no tool in view
         # Otherwise (cut by the border, touched by the arm, unsure) the last word stands.
         if self.publish_segmented and self.segmented_pub.get_subscription_count() > 0:
-            self.segmented_pub.publish(fill_image(Image(header=header), segmented_image(rgb, detection)))
+            segmented = image_msg(segmented_image(rgb, detection), header.stamp, header.frame_id)
+            self.segmented_pub.publish(segmented)
         self._report(detection)
 
     def _report(self, detection):
@@ -149,13 +155,4 @@ class ObjectDetectorNode(Node):
         return super().destroy_node()
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = ObjectDetectorNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+main = main_for(ObjectDetectorNode, 'object_detector')

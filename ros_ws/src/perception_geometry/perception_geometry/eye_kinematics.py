@@ -12,7 +12,7 @@ from pybullet_utils import bullet_client
 from icub_sim.camera import HeadCamera
 from icub_sim.robot import DEFAULT_MODEL, HEAD_LINK, ICubRobot
 
-from .table_geometry import EyePose
+from perception_geometry.table_geometry import EyePose
 
 
 class EyeKinematics:

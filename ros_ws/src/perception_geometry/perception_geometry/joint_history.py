@@ -6,11 +6,6 @@ import math
 from collections import deque
 
 
-def stamp_seconds(stamp) -> float:
-    """A message header stamp (sec, nanosec) in seconds: the time base of the history."""
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 class JointHistory:
     """Keeps the last `capacity` (stamp_s, {name: angle}) samples of the named joints."""
 

@@ -14,6 +14,11 @@ import cv2
 import numpy as np
 
 
+# Most tools' top faces lie this far above the table: the plane both perception nodes
+# measure on (m).
+TOOL_TOP_HEIGHT = 0.012
+
+
 @dataclass(frozen=True)
 class EyePose:
     """Eye position and world_from_camera rotation (columns: image right, image down, optical axis)."""

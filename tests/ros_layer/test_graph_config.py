@@ -1,0 +1,86 @@
+"""config/graph.yaml against the nodes: every key is a parameter its node declares, with the
+declared type, and the system rule it states holds; every parameter has a description."""
+import pytest
+from rclpy.parameter import Parameter
+
+from icub_ros.graph import ALL_NODES, NODES, load_params, params_file
+
+pytestmark = pytest.mark.graph  # builds each node in this process (PyBullet, the model)
+
+
+def node_class(name):
+    if name == 'icub_bridge':
+        from icub_bridge.node import ICubBridge
+        return ICubBridge
+    if name == 'object_detector':
+        from object_detector.node import ObjectDetectorNode
+        return ObjectDetectorNode
+    if name == 'head_tracker':
+        from head_tracker.node import HeadTrackerNode
+        return HeadTrackerNode
+    from grounding_net.node import GroundingNode
+    return GroundingNode
+
+
+@pytest.fixture(scope='module')
+def declared(ros_context):
+    """{node: {parameter: (type, descriptor)}} as each node declares them at start."""
+    out = {}
+    for name in NODES:
+        node = node_class(name)()
+        try:
+            out[name] = {p: (node.get_parameter(p).type_, node.describe_parameter(p))
+                         for p in node._parameters if p != 'use_sim_time'}
+        finally:
+            node.destroy_node()
+    return out
+
+
+def test_every_key_of_a_node_section_is_a_parameter_it_declares_with_that_type(declared):
+    sections = load_params()
+    assert set(sections) - {ALL_NODES} <= set(NODES), f'{params_file()} names unknown nodes'
+    for node, values in sections.items():
+        if node == ALL_NODES:
+            continue
+        for key, value in values.items():
+            assert key in declared[node], f'{params_file()}: {node} declares no parameter {key!r}'
+            assert declared[node][key][0] == Parameter.Type.from_parameter_value(value), (node, key)
+
+
+def test_every_shared_key_is_declared_by_at_least_two_nodes_with_that_type(declared):
+    for key, value in load_params().get(ALL_NODES, {}).items():
+        users = [node for node in NODES if key in declared[node]]
+        assert len(users) >= 2, f'{key!r} is shared in {params_file()} but only {users} declare it'
+        for node in users:
+            assert declared[node][key][0] == Parameter.Type.from_parameter_value(value), (node, key)
+
+
+def test_every_parameter_has_a_description_and_start_only_ones_are_read_only(declared):
+    for node, parameters in declared.items():
+        for key, (_type, descriptor) in parameters.items():
+            assert descriptor.description, f'{node}.{key} has no description'
+            assert descriptor.read_only, f'{node}.{key}: read at start only, so it must be read-only'
+
+
+def test_the_arm_moves_in_two_thirds_of_a_network_step():
+    sections = load_params()
+    assert sections['icub_bridge']['arm_move_time'] == pytest.approx(
+        sections['grounding_net']['step_period'] * 2 / 3, abs=1e-3)
+
+
+def test_a_runtime_parameter_change_is_refused_with_the_reason(graph, ros_env, tmp_path):
+    """What `ros2 param set /head_tracker deadband_px 9.0` does: a SetParameters call."""
+    from rcl_interfaces.srv import SetParameters
+    from rosgraph import NodeProcess, wait_for
+    process = NodeProcess('head_tracker', ros_env, log_dir=tmp_path)
+    try:
+        client = graph.node.create_client(SetParameters, '/head_tracker/set_parameters')
+        assert client.wait_for_service(timeout_sec=30), process.log()
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter('deadband_px', value=9.0).to_parameter_msg()]))
+        assert wait_for(future.done, 10)
+        result = future.result().results[0]
+        assert not result.successful
+        assert 'read-only' in result.reason and 'deadband_px' in result.reason, result.reason
+    finally:
+        process.stop()
