@@ -63,6 +63,9 @@ class BridgeConfig:
     cull_hidden: bool = True
     renderer: str = 'tiny'      # 'tiny' (TinyRenderer) or 'egl' (EGL plugin on Mesa llvmpipe)
     render_workers: int = 1     # processes drawing alternate frames
+    # Simulated seconds per wall-clock second: 1 is real time, 0.5 half speed, 2 twice as
+    # fast. With use_sim_time the graph's clocks follow the physics (the bridge's /clock).
+    real_time_factor: float = 1.0
 
     def check(self) -> None:
         if len(self.start_arm) != len(ARM_JOINTS):
@@ -77,6 +80,9 @@ class BridgeConfig:
                             ('camera_period', self.camera_period)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number of seconds, got {value}')
+        if not (math.isfinite(self.real_time_factor) and self.real_time_factor > 0):
+            raise ValueError('real_time_factor must be a positive number (simulated seconds per wall '
+                             f'second), got {self.real_time_factor}')
         if self.renderer not in RENDERERS:
             raise ValueError(f'renderer must be one of {", ".join(RENDERERS)}, got {self.renderer!r}')
         if not (isinstance(self.render_workers, int) and 1 <= self.render_workers <= MAX_RENDER_WORKERS):
@@ -120,13 +126,20 @@ class BridgeCore:
         return cls(world, renderer, config)
 
     # --- time ---------------------------------------------------------------------------
+    @property
+    def sim_time(self) -> float:
+        """Seconds of physics simulated since the bridge started: what /clock publishes."""
+        return self.world.time
+
     def advance(self, wall_now: float) -> int:
-        """Step physics until simulated time catches up with the wall clock; returns the steps."""
+        """Step physics until simulated time catches up with the wall clock (scaled by
+        real_time_factor); returns the steps. Lag beyond MAX_LAG_S of simulated time is dropped."""
+        factor = self.config.real_time_factor
         if self._wall_origin is None:
-            self._wall_origin = wall_now - self.world.time
-        behind = (wall_now - self._wall_origin) - self.world.time
+            self._wall_origin = wall_now - self.world.time / factor
+        behind = (wall_now - self._wall_origin) * factor - self.world.time
         if behind > MAX_LAG_S:
-            self._wall_origin += behind - MAX_LAG_S
+            self._wall_origin += (behind - MAX_LAG_S) / factor
             self.dropped_lag_s += behind - MAX_LAG_S
             behind = MAX_LAG_S
         steps = int(behind / TIME_STEP)
