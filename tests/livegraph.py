@@ -11,13 +11,13 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
-from icub_ros.qos import COMMAND as RELIABLE, STATUS as STATUS_QOS
+from icub_ros.graph import NODES, node_params, params_file
+from icub_ros.qos import COMMAND as RELIABLE, SENSOR_SUBSCRIBER, STATUS as STATUS_QOS
 from icub_sim.robot import ARM_JOINTS
 from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 
-STEP_PERIOD = 0.3
-ARM_MOVE_TIME = 0.2  # as run_graph.sh: two thirds of a step, then the arm settles
-NODES = ('icub_bridge', 'object_detector', 'head_tracker', 'grounding_net')
+# The graph's own configuration, as scripts/run_graph.sh uses it.
+STEP_PERIOD = node_params('grounding_net')['step_period']
 
 
 def default_checkpoint() -> Path:
@@ -25,24 +25,28 @@ def default_checkpoint() -> Path:
 
 
 class LiveGraph:
-    """Starts the four nodes; `command()` places a tool, says a command, returns its statuses."""
+    """Starts the four nodes with config/graph.yaml (in `namespace`, if given) and a client
+    in the same namespace; `say()` sends a command and returns its statuses."""
 
-    def __init__(self, env: dict, checkpoint: Path, log_dir: Path):
-        self.processes = [
-            NodeProcess('icub_bridge', env, ['--ros-args', '-p', f'arm_move_time:={ARM_MOVE_TIME}'], log_dir),
-            NodeProcess('object_detector', env, [], log_dir),
-            NodeProcess('head_tracker', env, [], log_dir),
-            NodeProcess('grounding_net', env, ['--ros-args', '-p', f'checkpoint:={checkpoint}',
-                                               '-p', f'step_period:={STEP_PERIOD}'], log_dir),
-        ]
+    def __init__(self, env: dict, checkpoint: Path, log_dir: Path, namespace: str = '', extra_args=None):
+        common = ['--ros-args', '--params-file', str(params_file())]
+        if namespace:
+            common += ['-r', f'__ns:={namespace}']
+        extra = {'grounding_net': ['-p', f'checkpoint:={checkpoint}'], **(extra_args or {})}
+        self.processes = [NodeProcess(name, env, common + extra.get(name, []), log_dir) for name in NODES]
+        self.namespace = namespace.rstrip('/')
         self.client = GraphClient('live_graph_test')
-        self.statuses = self.client.collect(String, '/grounding/status', STATUS_QOS)
-        self.words = self.client.collect(String, '/grounding/words', RELIABLE)
-        self.features = self.client.collect(Float32MultiArray, '/object_detector/features', RELIABLE)
-        self.joints = self.client.collect(JointState, '/icub/joint_states', qos_profile_sensor_data, keep=200)
-        self.setpoints = self.client.collect(JointState, '/icub/right_arm/command', RELIABLE)
-        self.say_pub = self.client.publisher(String, '/grounding/command', RELIABLE)
-        self.place_pub = self.client.publisher(String, '/sim/object', RELIABLE)
+        self.statuses = self.client.collect(String, self.topic('grounding/status'), STATUS_QOS)
+        self.words = self.client.collect(String, self.topic('grounding/words'), RELIABLE)
+        self.features = self.client.collect(Float32MultiArray, self.topic('object_detector/features'), RELIABLE)
+        self.joints = self.client.collect(JointState, self.topic('icub/joint_states'), SENSOR_SUBSCRIBER, keep=200)
+        self.setpoints = self.client.collect(JointState, self.topic('icub/right_arm/command'), RELIABLE)
+        self.say_pub = self.client.publisher(String, self.topic('grounding/command'), RELIABLE)
+        self.place_pub = self.client.publisher(String, self.topic('sim/object'), RELIABLE)
+
+    def topic(self, relative: str) -> str:
+        """The absolute name of one of the graph's topics in this graph's namespace."""
+        return f'{self.namespace}/{relative}'
 
     def wait_until_up(self, timeout: float = 90.0) -> None:
         node = self.client.node
@@ -50,8 +54,8 @@ class LiveGraph:
         # of the detector's features (network + this test) and of the joint states (detector,
         # tracker, network, this test), or the first command meets a network that saw nothing.
         wired = lambda: (set(NODES) <= set(node.get_node_names()) and self.joints
-                         and node.count_subscribers('/object_detector/features') >= 2
-                         and node.count_subscribers('/icub/joint_states') >= 4)
+                         and node.count_subscribers(self.topic('object_detector/features')) >= 2
+                         and node.count_subscribers(self.topic('icub/joint_states')) >= 4)
         ready = lambda: any(json.loads(m.data)['state'] == 'ready' for _, m in list(self.statuses))
         if not wait_for(lambda: wired() and ready(), timeout):
             raise RuntimeError('graph did not come up:\n' + self.logs())
@@ -96,10 +100,10 @@ class LiveGraph:
         return since
 
     def wait_final(self, text: str, since: float, timeout: float = 30.0) -> list[dict]:
-        """The statuses of `text` since `since`, up to the final one (done or rejected)."""
+        """The statuses of `text` since `since`, up to the final one (done, rejected or aborted)."""
         def final():
             mine = self.statuses_of(text, since)
-            return mine if mine and mine[-1]['state'] in ('done', 'rejected') else None
+            return mine if mine and mine[-1]['state'] in ('done', 'rejected', 'aborted') else None
         result = wait_for(final, timeout)
         if not result:
             raise AssertionError(f'no final status for {text!r}: {self.statuses_of(text, since)}\n' + self.logs())

@@ -140,3 +140,171 @@ def test_a_step_waits_for_the_period_and_for_the_arm_but_not_forever(runner):
     hear_robot(runner, 1.6, far)
     assert runner.on_tick(1.4) == []
     assert statuses(runner.on_tick(1.5), 'executing')[0].fields['step'] == 3   # step_timeout (1 s)
+
+
+# --- faults end a command honestly (issue 12) ----------------------------------------------
+def started(runner, tool='KNIFE', text='CHOP KNIFE', now=0.0):
+    runner.on_features(now, DATASET['features'][tool])
+    hear_robot(runner, now)
+    effects = runner.on_command(now, text)
+    assert statuses(effects, 'accepted'), effects
+    return effects
+
+
+def run_for(runner, start, seconds, hear=True, step=0.02):
+    """Tick the runner for `seconds`, the arm reaching each set-point if `hear`; all effects."""
+    effects, now = [], start
+    while now < start + seconds:
+        now = round(now + step, 6)
+        if hear:
+            target = runner.execution.setpoints[-1] if runner.execution else runner.live.home
+            effects += hear_robot(runner, now, target)
+        effects += runner.on_tick(now)
+    return effects
+
+
+def assert_aborted_without_motion(effects, reason):
+    aborted = statuses(effects, 'aborted')
+    assert len(aborted) == 1 and reason in aborted[0].fields['reason'], statuses(effects)
+    after = effects[effects.index(aborted[0]):]
+    assert not [e for e in after if isinstance(e, (Setpoint, Grasp))], 'a set-point went out after the abort'
+    assert not statuses(effects, 'done'), 'an aborted command was reported done'
+
+
+def test_joint_states_that_stop_abort_the_command_and_it_never_ends_done(runner):
+    started(runner)
+    effects = run_for(runner, 0.0, 1.0)          # three steps with the robot heard
+    assert runner.execution is not None and runner.execution.step >= 3
+    effects = run_for(runner, 1.0, 5.0, hear=False)
+    assert_aborted_without_motion(effects, 'no joint states for')
+    assert runner.execution is None
+    runner.on_features(6.0, DATASET['features']['KNIFE'])
+    assert 'no joint states' in runner.on_command(6.1, 'CHOP KNIFE')[0].fields['reason']
+    assert statuses(hear_robot(runner, 6.2)) == [Status('ready', '')]   # heard again: ready
+    runner.on_features(6.2, DATASET['features']['KNIFE'])
+    assert statuses(runner.on_command(6.3, 'CHOP KNIFE'), 'accepted')
+
+
+@pytest.mark.parametrize('restart', ['stamps go back', 'new publisher'])
+def test_a_robot_that_restarts_aborts_the_command(runner, restart):
+    started(runner)
+    run_for(runner, 0.0, 0.6)                         # stamps 0.02 .. 0.6 s
+    assert runner.execution is not None
+    if restart == 'stamps go back':   # a restarted bridge's physics time starts at 0
+        effects = runner.on_joint_state(0.7, NAMES, [*runner.live.home, 0, 0, 0], stamp_ns=10**6, sequence=None)
+    else:                             # same clock, but its stream counts from 1 again
+        runner.joint_sequence = 500
+        effects = runner.on_joint_state(0.7, NAMES, [*runner.live.home, 0, 0, 0],
+                                        stamp_ns=runner.joint_stamp_ns + 10**7, sequence=1)
+    assert_aborted_without_motion(effects + run_for(runner, 0.7, 1.0), 'the robot restarted')
+    assert Status('ready', '') in effects
+    runner.on_features(1.8, DATASET['features']['KNIFE'])
+    assert statuses(runner.on_command(1.8, 'CHOP KNIFE'), 'accepted')   # the next command runs
+
+
+def test_a_non_finite_joint_state_aborts_the_command(runner):
+    started(runner)
+    run_for(runner, 0.0, 0.5)
+    bad = [*runner.live.home, 0.0, float('nan'), 0.0]    # a NaN on the neck is a faulty robot too
+    with pytest.raises(ValueError, match='non-finite') as refused:
+        runner.on_joint_state(0.6, NAMES, bad, stamp_ns=int(0.6e9))
+    assert_aborted_without_motion(refused.value.effects + run_for(runner, 0.6, 2.0), 'non-finite')
+
+
+def test_a_bad_joint_state_without_a_command_aborts_nothing(runner):
+    hear_robot(runner, 0.0)
+    with pytest.raises(ValueError) as refused:
+        runner.on_joint_state(0.1, NAMES, [float('inf')] * len(NAMES), 0)
+    assert refused.value.effects == []
+
+
+def test_sequence_numbers_that_count_on_are_no_restart(runner):
+    started(runner)
+    for k in range(1, 30):
+        now = k * 0.02
+        target = runner.execution.setpoints[-1]
+        assert not statuses(runner.on_joint_state(now, NAMES, [*target, 0, 0, 0], int(now * 1e9), k), 'aborted')
+        runner.on_tick(now)
+    assert runner.execution is not None
+
+
+# --- a flood gets one answer per command, or a count ---------------------------------------
+def test_a_flood_is_answered_or_counted_exactly(runner):
+    started(runner, now=0.0)
+    answers, dropped, sent, now = 0, 0, 0, 0.0
+    for k in range(5000):                        # 1000 commands a second for 5 s
+        now = 0.001 * (k + 1)
+        effects = runner.on_command(now, 'USE SAW' if k % 2 else 'X' * 5000)
+        sent += 1
+        answers += len([s for s in statuses(effects) if s.state == 'rejected'])
+        dropped += sum(s.fields['dropped'] for s in statuses(effects, 'dropped'))
+        if k % 20 == 0:
+            for s in statuses(runner.on_tick(now), 'dropped'):
+                dropped += s.fields['dropped']
+    for s in statuses(runner.on_tick(now + 2.0), 'dropped'):
+        dropped += s.fields['dropped']
+    assert answers + dropped == sent and dropped == runner.dropped_total > 0
+    assert answers <= runner.config.answer_burst + runner.config.answer_rate * 5 + 1
+    assert runner.dropped == 0
+
+
+def test_commands_at_a_normal_pace_are_all_answered(runner):
+    for k in range(500):
+        effects = runner.on_command(k * 0.02, 'FLY KNIFE')   # 50 a second: under the budget
+        assert [s.state for s in statuses(effects)] == ['rejected']
+    assert runner.dropped_total == 0
+
+
+# --- features latched only when they belong to the scene -----------------------------------
+def test_a_command_right_after_a_placement_waits_for_the_new_tool(runner):
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    runner.on_scene_change(0.1)                                  # SAW placed
+    assert runner.on_command(0.15, 'CUT SAW') == []              # waits: the features are the KNIFE's
+    runner.on_features(0.2, DATASET['features']['KNIFE'])        # stale frames still say KNIFE
+    hear_robot(runner, 0.2)
+    assert runner.on_tick(0.2) == []
+    for k in range(3):
+        runner.on_features(0.3 + 0.07 * k, DATASET['features']['SAW'])
+    effects = runner.on_tick(0.5)
+    accepted = statuses(effects, 'accepted')
+    assert accepted and accepted[0].command == 'CUT SAW'
+    np.testing.assert_array_equal(runner.execution.features, np.round(DATASET['features']['SAW']))
+
+
+def test_the_same_tool_placed_again_counts_after_the_settle_time(runner):
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    runner.on_scene_change(1.0)
+    assert runner.on_command(1.0, 'CHOP KNIFE') == []
+    now = 1.0
+    while now < 2.4:
+        now += 0.07
+        runner.on_features(now, DATASET['features']['KNIFE'])
+        hear_robot(runner, now)
+        assert not statuses(runner.on_tick(now), 'accepted'), f'accepted at {now}: old frames could be stale'
+    for _ in range(4):
+        now += 0.07
+        runner.on_features(now, DATASET['features']['KNIFE'])
+        hear_robot(runner, now)
+        effects = runner.on_tick(now)
+        if statuses(effects, 'accepted'):
+            break
+    assert statuses(effects, 'accepted')
+
+
+def test_a_tool_never_recognised_is_rejected_after_the_scene_timeout(runner):
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    runner.on_scene_change(0.1)
+    assert runner.on_command(0.2, 'CUT SAW') == []
+    assert 'busy' in runner.on_command(0.3, 'USE PEN')[0].fields['reason']   # one waits at a time
+    assert runner.on_tick(5.0) == []
+    rejected = statuses(runner.on_tick(5.2), 'rejected')
+    assert rejected and 'tool not yet recognised' in rejected[0].fields['reason']
+
+
+def test_a_bad_command_after_a_placement_is_rejected_at_once(runner):
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    runner.on_scene_change(0.1)
+    assert statuses(runner.on_command(0.2, 'FLY KNIFE'), 'rejected')

@@ -12,6 +12,7 @@ import json
 import time
 
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
@@ -22,10 +23,13 @@ from icub_ros.params import declare
 from icub_sim.robot import ARM_JOINTS
 
 from .live import CheckpointError, LiveNetwork
-from .runner import CommandRunner, Grasp, RunnerConfig, Setpoint, Status, Words
+from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, Status, Words
 
 WARN_PERIOD_S = 5.0
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
+# Commands are queued this deep: a flood is answered or counted by the runner's policy
+# (runner.py), not lost unseen in a short DDS queue.
+COMMAND_QUEUE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class GroundingNode(Node):
@@ -65,26 +69,35 @@ class GroundingNode(Node):
         self.grasp_publisher = self.create_publisher(String, 'icub/right_hand/grasp', qos.COMMAND)
         self.words_publisher = self.create_publisher(String, 'grounding/words', qos.COMMAND)
         self.status_publisher = self.create_publisher(String, 'grounding/status', qos.STATUS)
-        self.create_subscription(String, 'grounding/command', self.on_command, qos.COMMAND)
+        # A placement is a scene change: the features heard before it are the old scene's.
+        # Subscribed before the commands, so a placement and a command waiting together are
+        # taken in that order.
+        self.create_subscription(String, 'sim/object', self.on_scene_change, qos.COMMAND)
+        self.create_subscription(String, 'grounding/command', self.on_command, COMMAND_QUEUE)
         self.create_subscription(JointState, 'icub/joint_states', self.on_joint_states, qos.SENSOR_SUBSCRIBER)
         self.create_subscription(Float32MultiArray, 'object_detector/features', self.on_features, qos.LATEST)
         self.create_timer(TICK_PERIOD_S, self.on_tick)
 
     # --- inputs to the runner ----------------------------------------------------------
-    def on_joint_states(self, msg: JointState) -> None:
+    def on_joint_states(self, msg: JointState, info=None) -> None:
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        sequence = (info or {}).get('publication_sequence_number')  # a restarted publisher starts again
         try:
-            effects = self.runner.on_joint_state(self._now(), list(msg.name), list(msg.position), stamp_ns)
-        except ValueError as err:
+            effects = self.runner.on_joint_state(self._now(), list(msg.name), list(msg.position), stamp_ns,
+                                                 sequence)
+        except InputError as err:
             self._warn('joint_states', f'ignoring a joint state on {self.resolve_topic_name("icub/joint_states")}: {err}')
-            return
+            effects = err.effects  # a non-finite state aborts the command in flight
         self.apply(effects)
 
     def on_features(self, msg: Float32MultiArray) -> None:
         try:
             self.runner.on_features(self._now(), msg.data)
         except ValueError as err:
-            self._warn('features', f'ignoring {err}')
+            self._warn('features', f'ignoring {self.resolve_topic_name("object_detector/features")}: {err}')
+
+    def on_scene_change(self, msg: String) -> None:
+        self.runner.on_scene_change(self._now())
 
     def on_command(self, msg: String) -> None:
         self.apply(self.runner.on_command(self._now(), msg.data))
@@ -125,7 +138,7 @@ class GroundingNode(Node):
                 (self.get_clock().now().nanoseconds - self.runner.joint_stamp_ns) * 1e-6, 3)
         message = {'state': status.state, 'command': status.command, 'stamp': self._now(), **fields}
         self.status_publisher.publish(String(data=json.dumps(message)))
-        if status.state in ('rejected', 'aborted'):
+        if status.state in ('rejected', 'aborted', 'dropped'):
             self.get_logger().warning(f'{status.state} {status.command!r}: {fields.get("reason")}')
         elif status.state != 'executing':
             self.get_logger().info(f'{status.state} {status.command!r}' + (

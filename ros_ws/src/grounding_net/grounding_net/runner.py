@@ -1,10 +1,24 @@
 """The grounding node's rules, without ROS: accept a command, step it, finish or abort it.
 
 CommandRunner is handed the time (seconds on one monotonic clock) and the inputs (joint
-states, features, command strings, ticks) and answers with the effects the node must
-publish, in order: statuses, set-points, grasps and words. Everything the robot is told, and
-everything the user is told about it, is decided here, so the rules are unit-tested without
-a graph (tests/live/test_runner.py) and the node only wires topics to it.
+states, features, scene changes, command strings, ticks) and answers with the effects the
+node must publish, in order: statuses, set-points, grasps and words. Everything the robot is
+told, and everything the user is told about it, is decided here, so the rules are unit-tested
+without a graph (tests/live/test_runner.py) and the node only wires topics to it.
+
+Faults end a command honestly (docs/reliability.md). An in-flight command ends `aborted`, with
+the reason, never `done`, and no further set-point goes out, when
+  - no joint state has been heard for joint_timeout (the robot died or the link broke);
+  - the robot restarted: a joint-state stamp earlier than the last one (a restarted bridge's
+    physics time starts again at 0), or the joint-state stream's DDS publication sequence
+    number going back (a new publisher: a restarted bridge, whatever its clock);
+  - a joint state carries a non-finite position.
+The next command is accepted once the robot is heard again ('ready' says so).
+A command is latched only with features of the current scene: a placement heard on
+sim/object starts a new scene, and a command waits (bounded by scene_timeout) until the
+detector has settled on it (SceneWatch), else it is rejected "tool not yet recognised".
+Under a flood, at most answer_burst commands are answered at once and answer_rate a second
+after that; the rest are counted, not parsed, and a `dropped` status says how many.
 """
 from __future__ import annotations
 
@@ -30,11 +44,23 @@ class RunnerConfig:
     # machine can slow the simulated arm), but never longer than step_timeout.
     reach_tolerance: float = 0.02  # rad, on every arm joint
     step_timeout: float = 1.0      # s
+    # After a scene change, features that differ from the last scene's count as the new
+    # scene's once settle_count messages in a row agree. Features equal to the last scene's
+    # may still come from frames taken before the change (a busy detector works through its
+    # queue), so they count only when heard same_scene_settle after the change (a 1.5 s wait
+    # sufficed in 48 of 48 probes, issue 12). A command waits at most scene_timeout for that.
+    settle_count: int = 3
+    same_scene_settle: float = 1.5  # s
+    scene_timeout: float = 5.0      # s
+    # Flood policy: a token bucket of answers; commands beyond it are counted, not answered.
+    answer_rate: float = 100.0      # answers per second, sustained
+    answer_burst: int = 100         # answers at once
+    dropped_report_period: float = 1.0  # s between two `dropped` statuses
 
 
 @dataclass(frozen=True)
 class Status:
-    state: str                     # ready / accepted / executing / done / rejected / aborted
+    state: str                     # ready / accepted / executing / done / rejected / aborted / dropped
     command: str
     fields: dict = field(default_factory=dict)
 
@@ -61,12 +87,57 @@ class _Heard:
     value: np.ndarray | None = None
 
 
+class InputError(ValueError):
+    """A refused input (the text says why); `effects` are what the refusal causes (an abort)."""
+
+    def __init__(self, reason: str, effects=()):
+        super().__init__(reason)
+        self.effects = list(effects)
+
+
 def echo(text) -> str:
     """A command as echoed in a status: at most ECHO_LIMIT characters, and the length beyond."""
     text = '' if text is None else str(text)
     if len(text) <= ECHO_LIMIT:
         return text
     return f'{text[:ECHO_LIMIT]}... ({len(text)} characters)'
+
+
+def _same(a, b) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return a.shape == b.shape and bool(np.array_equal(a, b))
+
+
+class SceneWatch:
+    """Whether the latest features belong to the current scene (the rule in RunnerConfig)."""
+
+    def __init__(self, config: RunnerConfig):
+        self.config = config
+        self.changed_at: float | None = None   # None: settled
+        self.before = None                     # the features of the scene before the change
+        self.run_value = None                  # the features heard since the change ...
+        self.run_length = 0                    # ... this many times in a row
+
+    @property
+    def settled(self) -> bool:
+        return self.changed_at is None
+
+    def on_change(self, now: float, current_features) -> None:
+        if self.settled:  # a second change before settling keeps the first scene's features
+            self.before = current_features
+        self.changed_at, self.run_value, self.run_length = now, None, 0
+
+    def on_features(self, now: float, value) -> None:
+        if self.settled:
+            return
+        if self.run_length and _same(value, self.run_value):
+            self.run_length += 1
+        else:
+            self.run_value, self.run_length = value, 1
+        if self.run_length >= self.config.settle_count and (
+                not _same(value, self.before) or now - self.changed_at >= self.config.same_scene_settle):
+            self.changed_at = None
 
 
 class CommandRunner:
@@ -79,25 +150,41 @@ class CommandRunner:
         self.features = _Heard()
         self.joints = _Heard()
         self.joint_stamp_ns = 0
+        self.joint_sequence: int | None = None
+        self.scene = SceneWatch(config)
+        self.pending: tuple[float, str] | None = None   # (since, text): waits for the scene
+        self.answer_tokens = float(config.answer_burst)
+        self.tokens_at: float | None = None
+        self.dropped = 0            # commands not answered since the last `dropped` status
+        self.dropped_total = 0
+        self.dropped_reported_at = -math.inf
 
     # --- inputs ------------------------------------------------------------------------
-    def on_joint_state(self, now: float, names, positions, stamp_ns: int) -> list:
-        """A joint state; the first one heard makes the runner 'ready'. Raises ValueError
-        (with the reason) for a message that lacks the arm joints or is not finite."""
+    def on_joint_state(self, now: float, names, positions, stamp_ns: int, sequence: int | None = None) -> list:
+        """A joint state; the first one heard, and the first after the robot was lost or
+        restarted, makes the runner 'ready'. Raises InputError (a ValueError naming the
+        problem) for a message that lacks the arm joints or is not finite; a non-finite one
+        also aborts the command in flight (the error's effects). `sequence`: the stream's DDS
+        publication sequence number, where the middleware gives one."""
         index = {name: i for i, name in enumerate(names)}
         missing = [n for n in self.joint_names if n not in index]
         if missing:
-            raise ValueError(f'no {", ".join(missing)} in the joint state')
+            raise InputError(f'no {", ".join(missing)} in the joint state')
         if len(positions) != len(names):
-            raise ValueError(f'{len(names)} names but {len(positions)} positions')
-        arm = np.array([positions[index[n]] for n in self.joint_names], dtype=float)
-        if not np.all(np.isfinite(arm)):
-            raise ValueError(f'non-finite arm joint positions {arm.tolist()}')
-        first = self.joints.value is None
-        self.joints = _Heard(now, arm)
+            raise InputError(f'{len(names)} names but {len(positions)} positions')
+        values = np.asarray(positions, dtype=float)
+        if not np.all(np.isfinite(values)):
+            bad = [str(n) for n, v in zip(names, values) if not math.isfinite(v)]
+            reason = f'non-finite joint positions ({", ".join(bad[:5])}{", ..." if len(bad) > 5 else ""})'
+            raise InputError(reason, self._abort(f'the robot sent {reason}'))
+        restarted = self._restarted(int(stamp_ns), sequence)
+        effects = self._abort(f'the robot restarted: {restarted}') if restarted else []
+        lost = self.joints.value is None or now - self.joints.at > self.config.joint_timeout
+        self.joints = _Heard(now, np.array([values[index[n]] for n in self.joint_names]))
         self.joint_stamp_ns = int(stamp_ns)
+        self.joint_sequence = sequence
         # Clients can wait for 'ready' instead of guessing when the robot is heard.
-        return [Status('ready', '')] if first else []
+        return effects + ([Status('ready', '')] if lost or restarted else [])
 
     def on_features(self, now: float, values) -> None:
         """The detector's 16 features, or none (no tool in view). ValueError for a bad message."""
@@ -107,9 +194,84 @@ class CommandRunner:
         elif values.size == self.live.feature_count and np.all(np.isfinite(values)):
             self.features = _Heard(now, np.round(values))
         else:
-            raise ValueError(f'features of {values.size} values (expected {self.live.feature_count}, finite)')
+            raise InputError(f'features of {values.size} values (expected {self.live.feature_count}, finite)')
+        self.scene.on_features(now, self.features.value)
+
+    def on_scene_change(self, now: float) -> None:
+        """A tool was placed or the table cleared (sim/object): the features heard so far
+        belong to the scene before."""
+        self.scene.on_change(now, self.features.value)
 
     def on_command(self, now: float, text) -> list:
+        """One answer per command, now or (waiting for the scene) later, unless the answer
+        budget is spent: then it is counted, and a `dropped` status says how many."""
+        if not self._take_answer_token(now):
+            self.dropped += 1
+            self.dropped_total += 1
+            return self._report_dropped(now)
+        if self.pending is not None:
+            return [Status('rejected', echo(text), {
+                'reason': f'busy: "{echo(self.pending[1])}" waits for the object detector to recognise '
+                          'the placed tool; send it again when that one is answered'})]
+        if self.execution is None and not self.scene.settled:
+            try:
+                parse_command(text, self.live.action_words, self.live.object_words)
+            except CommandError as err:
+                return [Status('rejected', echo(text), {'reason': str(err)})]
+            self.pending = (now, text)  # answered by on_tick once the scene settles
+            return []
+        return self._start(now, text)
+
+    def on_tick(self, now: float) -> list:
+        """Called often (every few tens of ms): reports drops, aborts a command whose robot
+        went silent, answers a command that waited for the scene, steps when a step is due,
+        finishes after the last one."""
+        effects = self._report_dropped(now)
+        if self.pending is not None:
+            return effects + self._serve_pending(now)
+        if self.execution is None:
+            return effects
+        silent = now - self.joints.at
+        if silent > self.config.joint_timeout:
+            return effects + self._abort(f'no joint states for {silent:.2f} s '
+                                         f'(joint_timeout {self.config.joint_timeout:g} s)')
+        if not self._step_due(now):
+            return effects
+        if self.execution.finished_stepping:
+            return effects + self._finish()
+        return effects + self._step(now, self.joints.value)
+
+    # --- rules -------------------------------------------------------------------------
+    def _restarted(self, stamp_ns: int, sequence: int | None) -> str:
+        """Why this joint state comes from a restarted robot, or '' (the module docstring)."""
+        if self.joints.value is None:
+            return ''
+        if stamp_ns < self.joint_stamp_ns:
+            return (f'joint-state stamps went back from {self.joint_stamp_ns * 1e-9:.3f} s '
+                    f'to {stamp_ns * 1e-9:.3f} s')
+        if sequence is not None and self.joint_sequence is not None and sequence < self.joint_sequence:
+            return f'a new joint-state publisher (sequence number {self.joint_sequence}, then {sequence})'
+        return ''
+
+    def _step_due(self, now: float) -> bool:
+        waited = now - self.last_step_at
+        if waited < self.config.step_period:
+            return False
+        error = np.max(np.abs(self.joints.value - self.execution.setpoints[-1]))
+        return error <= self.config.reach_tolerance or waited >= self.config.step_timeout
+
+    def _check_ready(self, now: float):
+        if self.execution is not None:
+            raise CommandError(f'busy: executing "{self.execution.command.text}" (step '
+                               f'{self.execution.step} of {self.execution.steps}); send it again when done')
+        if self.features.value is None or now - self.features.at > self.config.feature_timeout:
+            raise CommandError('no tool in view: the object detector reports no features; '
+                               'place a tool (scripts/place.sh KNIFE)')
+        if self.joints.value is None or now - self.joints.at > self.config.joint_timeout:
+            raise CommandError('no joint states from the robot')
+        return self.features.value, self.joints.value
+
+    def _start(self, now: float, text) -> list:
         try:
             command = parse_command(text, self.live.action_words, self.live.object_words)
             features, joints = self._check_ready(now)
@@ -121,33 +283,46 @@ class CommandRunner:
         # The first set-point goes out now, not a period later.
         return [accepted, Grasp(self.execution.grip), *self._step(now, joints)]
 
-    def on_tick(self, now: float) -> list:
-        """Called often (every few tens of ms): steps when a step is due, finishes after the
-        last one."""
-        if self.execution is None or not self._step_due(now):
-            return []
-        if self.execution.finished_stepping:
-            return self._finish()
-        return self._step(now, self.joints.value)
+    def _serve_pending(self, now: float) -> list:
+        since, text = self.pending
+        if self.scene.settled:
+            self.pending = None
+            return self._start(now, text)
+        if now - since >= self.config.scene_timeout:
+            self.pending = None
+            return [Status('rejected', echo(text), {
+                'reason': 'tool not yet recognised: the scene changed and the object detector has not '
+                          f'settled on it within {self.config.scene_timeout:g} s'})]
+        return []
 
-    def _step_due(self, now: float) -> bool:
-        waited = now - self.last_step_at
-        if waited < self.config.step_period:
+    def _take_answer_token(self, now: float) -> bool:
+        if self.tokens_at is not None:
+            refill = max(0.0, now - self.tokens_at) * self.config.answer_rate
+            self.answer_tokens = min(float(self.config.answer_burst), self.answer_tokens + refill)
+        self.tokens_at = now
+        if self.answer_tokens < 1.0:
             return False
-        error = np.max(np.abs(self.joints.value - self.execution.setpoints[-1]))
-        return error <= self.config.reach_tolerance or waited >= self.config.step_timeout
+        self.answer_tokens -= 1.0
+        return True
 
-    # --- rules -------------------------------------------------------------------------
-    def _check_ready(self, now: float):
-        if self.execution is not None:
-            raise CommandError(f'busy: executing "{self.execution.command.text}" (step '
-                               f'{self.execution.step} of {self.execution.steps}); send it again when done')
-        if self.features.value is None or now - self.features.at > self.config.feature_timeout:
-            raise CommandError('no tool in view: the object detector reports no features; '
-                               'place a tool (scripts/place.sh KNIFE)')
-        if self.joints.value is None or now - self.joints.at > self.config.joint_timeout:
-            raise CommandError('no joint states from the robot')
-        return self.features.value, self.joints.value
+    def _report_dropped(self, now: float) -> list:
+        if not self.dropped or now - self.dropped_reported_at < self.config.dropped_report_period:
+            return []
+        count, self.dropped = self.dropped, 0
+        self.dropped_reported_at = now
+        return [Status('dropped', '', {
+            'dropped': count, 'dropped_total': self.dropped_total,
+            'reason': f'{count} commands not answered: more than {self.config.answer_rate:g} a second '
+                      f'(burst {self.config.answer_burst}) arrived'})]
+
+    def _abort(self, reason: str) -> list:
+        """End the command in flight, if any, with `aborted` and no further set-point."""
+        if self.execution is None:
+            return []
+        execution, self.execution = self.execution, None
+        return [Status('aborted', execution.text, {
+            'words': execution.command.text, 'reason': reason,
+            'step': execution.step, 'steps': execution.steps})]
 
     def _step(self, now: float, joints) -> list:
         self.last_step_at = now

@@ -1,28 +1,79 @@
 """The one `main()` every node of the graph uses, in the manner of ros2/demos.
 
-It builds the node, spins it, and shuts down cleanly on Ctrl-C or an external shutdown. A
-node that cannot start (a bad parameter, a missing file) raises StartupError (or rclpy a
-ParameterException for a value out of its declared range); that becomes
-one fatal log line and exit status 2, never a traceback.
+It builds the node, spins it, and shuts down cleanly on Ctrl-C, SIGTERM or an external
+shutdown. A node that cannot start (a bad parameter, a missing file) raises StartupError (or
+rclpy a ParameterException for a value out of its declared range); that becomes one fatal log
+line and exit status 2, never a traceback.
+
+Why not rclpy's own signal handler: on SIGINT it shuts the context down from the signal
+handler, while the executor may be between two waits. The next `rclpy.spin` iteration then
+fails with `RCLError: failed to initialize wait set: the given context is not valid`, and a
+node torn down under a live wait set can crash (SIGSEGV was seen in the detector). A
+terminal's Ctrl-C reaches every process of the group, and run_graph.sh sends its own SIGINT
+after it, so a second signal during shutdown is the normal case. So rclpy is initialised with
+SignalHandlerOptions.NO; SIGINT and SIGTERM only set a flag that the spin loop checks every
+SPIN_SLICE_S, and the node is destroyed, then the context shut down, from the main thread
+after the executor has stopped waiting. A further signal during that shutdown is ignored.
 """
 from __future__ import annotations
 
+import signal
 import sys
 from typing import Callable
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+SPIN_SLICE_S = 0.1  # a stop signal is acted on within this
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class StartupError(RuntimeError):
     """A node cannot start; the text says why (which parameter or file, and what is wrong)."""
 
 
+class StopRequest:
+    """Set by SIGINT / SIGTERM; the spin loop polls it. Only ever sets a flag: a signal
+    handler must not touch rclpy (see the module docstring)."""
+
+    def __init__(self):
+        self.signal: int | None = None
+
+    def __bool__(self) -> bool:
+        return self.signal is not None
+
+    def install(self) -> None:
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum, _frame) -> None:
+        if self.signal is None:
+            self.signal = signum
+
+
+def _context_invalid(err: Exception) -> bool:
+    return 'context is not valid' in str(err) or not rclpy.ok()
+
+
+def spin_until_stopped(node: Node, stop: StopRequest) -> None:
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_SLICE_S)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown(timeout_sec=0)
+
+
 def run(node_factory: Callable[[], Node], name: str, args=None) -> int:
-    """rclpy.init, build the node, spin until shutdown; returns the exit status."""
-    rclpy.init(args=args)
+    """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status."""
+    stop = StopRequest()
+    stop.install()  # before the node is built: a Ctrl-C during a slow start is a clean stop too
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         try:
@@ -30,11 +81,21 @@ def run(node_factory: Callable[[], Node], name: str, args=None) -> int:
         except (StartupError, ParameterException) as err:
             rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
             return 2
-        rclpy.spin(node)
+        if not stop:
+            spin_until_stopped(node, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as err:  # noqa: BLE001 - only the shut-down context is expected here
+        from rclpy._rclpy_pybind11 import RCLError
+        if not (isinstance(err, RCLError) and _context_invalid(err)):
+            raise
     finally:
+        # From here on, further signals are ignored: the shutdown below is short and bounded.
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
+            if stop:
+                node.get_logger().info(f'stopping on {signal.Signals(stop.signal).name}')
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
