@@ -12,9 +12,10 @@ times single frames of each renderer in a render worker ("frame time", the arm i
 Prints one JSON line: per candidate the rates of every repeat with their min and median, the
 1-minute load average around each run, and the ratios to the baseline.
 
-Rates are messages received per second; cpu is the bridge's (and its render workers') CPU
-seconds per wall second, from /proc. The arm stays at its start pose, where the hand is in
-the camera's view; --moving sweeps it through the view instead (the slowest frames).
+Rates are messages received per second by a reliable subscriber with a deep queue (so they
+are what the bridge published, not what this process kept up with); cpu is the bridge's (and its render workers') CPU
+seconds per wall second, from /proc. The bridge starts with the forearm and hand in the
+camera's view (ARM_IN_VIEW) and the arm stays there; --moving sweeps it through the view.
 """
 import argparse
 import functools
@@ -32,6 +33,8 @@ TICKS = os.sysconf('SC_CLK_TCK')
 ARM_JOINTS = ['r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow',
               'r_wrist_prosup', 'r_wrist_pitch', 'r_wrist_yaw']
 SWEEP = ([-1.2, 0.4, 0.2, 1.4, 0.0, 0.0, 0.0], [-0.44, 0.75, 0.76, 1.0, -0.8, -0.3, 0.0])
+# The forearm and hand over the table's edge, in the camera's view: the bridge starts there.
+ARM_IN_VIEW = [-0.6, 0.5, 0.5, 1.5, 0.0, 0.0, 0.0]
 WARMUP_FRAMES = 5
 START_TIMEOUT_S = 90.0
 
@@ -96,14 +99,13 @@ def serve_bridge(renderer, workers, ros_args):
 
 
 def frame_times(renderer, frames):
-    """ms per frame of one render worker drawing the start pose (the hand in view) with a tool."""
-    from icub_bridge.simulation import home_arm_positions
+    """ms per frame of one render worker drawing the arm in view and a tool."""
     from icub_sim.render_process import RenderPool, RenderSettings
     from icub_sim.robot import ARM_JOINTS as JOINTS
     from icub_sim.world import World
     world = World.create()
     try:
-        world.robot.reset(dict(zip(JOINTS, home_arm_positions()[0])))
+        world.robot.reset(dict(zip(JOINTS, ARM_IN_VIEW)))
         world.place_tool('KNIFE')
         with RenderPool(RenderSettings(renderer=renderer)) as pool:
             pool.wait_ready()
@@ -122,13 +124,13 @@ def frame_times(renderer, frames):
 def measure(candidate, options, bridge_args):
     import rclpy
     from rclpy.node import Node
-    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    from rclpy.qos import QoSProfile
     from sensor_msgs.msg import Image, JointState
 
     renderer, workers = candidate
     args = [sys.executable, str(Path(__file__).resolve()), '--serve', renderer, str(workers),
             '--ros-args', '-p', f'camera_rate:={options.camera_rate}', '-p', f'renderer:={renderer}',
-            '-p', f'render_workers:={workers}', *bridge_args]
+            '-p', f'render_workers:={workers}', '-p', f'start_arm:={ARM_IN_VIEW}', *bridge_args]
     bridge = subprocess.Popen(args, env=os.environ, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     node = Node('bench_bridge')
     joints, images, ages, stamps = [], [], [], []
@@ -140,8 +142,10 @@ def measure(candidate, options, bridge_args):
     def on_joints(msg):
         joints.append(time.monotonic())
         stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-    node.create_subscription(JointState, '/icub/joint_states', on_joints, qos_profile_sensor_data)
-    node.create_subscription(Image, '/icub/camera/image_raw', on_image, qos_profile_sensor_data)
+    # Reliable with deep queues (the bridge publishes reliable): what the bridge published is
+    # counted, even when this process, on a loaded machine, takes a while to read it.
+    node.create_subscription(JointState, '/icub/joint_states', on_joints, QoSProfile(depth=500))
+    node.create_subscription(Image, '/icub/camera/image_raw', on_image, QoSProfile(depth=60))
     arm = node.create_publisher(JointState, '/icub/right_arm/command', QoSProfile(depth=10))
     try:
         deadline = time.monotonic() + START_TIMEOUT_S
@@ -219,6 +223,15 @@ def main():
         for renderer in renderers:
             print(f'bench_bridge: timing {options.frames} {renderer} frames', file=sys.stderr)
             frame_ms[renderer] = frame_times(renderer, options.frames)
+        if 'egl' in renderers:  # llvmpipe's own threads against the one-thread default
+            saved = os.environ.get('LP_NUM_THREADS')
+            os.environ['LP_NUM_THREADS'] = '2'
+            try:
+                frame_ms['egl, llvmpipe 2 threads'] = frame_times('egl', options.frames)
+            finally:
+                os.environ.pop('LP_NUM_THREADS')
+                if saved is not None:
+                    os.environ['LP_NUM_THREADS'] = saved
     rclpy.init()
     runs = {label(c): [] for c in options.candidates}
     try:

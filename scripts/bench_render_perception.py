@@ -9,8 +9,8 @@ while the detector stays exact on its frames. This runs the perception benchmark
 feature test (head_tracker.bench.features_benchmark: every lexicon tool at seeded random
 placements, a gaze shift to it, the arm raised over the table in some) once per renderer,
 with the same seed, the same shape model and the same placements. Prints one JSON line.
---save-renders writes render_<renderer>.png of the same scene (the bridge's start pose, the
-hand in view, a tool on the table) for docs/world_and_bridge.md.
+--save-renders writes render_<renderer>.png of the same scene (the forearm and hand in view,
+a tool on the table) for docs/world_and_bridge.md.
 """
 import argparse
 import json
@@ -19,7 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-RENDER_SCENE_TOOL = ('HOOK', -0.30, 0.10, 0.6)  # name, x, y, yaw: beside the hand
+RENDER_SCENE_TOOL = ('HAMMER', -0.31, 0.06, 0.6)  # name, x, y, yaw: the default spot
+ARM_IN_VIEW = (-0.6, 0.5, 0.5, 1.5, 0.0, 0.0, 0.0)  # forearm and hand over the table's edge
 
 
 def detector_rates(renderer, options):
@@ -58,13 +59,12 @@ def detector_rates(renderer, options):
 
 def save_render(renderer, folder):
     import cv2
-    from icub_bridge.simulation import home_arm_positions
     from icub_sim.robot import ARM_JOINTS, quiet_stdio
     from icub_sim.world import World
     with quiet_stdio():
         world = World.create(renderer=renderer)
     try:
-        world.robot.reset(dict(zip(ARM_JOINTS, home_arm_positions()[0])))
+        world.robot.reset(dict(zip(ARM_JOINTS, ARM_IN_VIEW)))
         name, x, y, yaw = RENDER_SCENE_TOOL
         world.place_tool(name, x, y, yaw)
         path = Path(folder) / f'render_{renderer}.png'
@@ -86,12 +86,12 @@ def main():
     bad = [r for r in renderers if r not in ('tiny', 'egl')]
     if bad or not renderers:
         parser.error(f'--renderers: unknown {", ".join(bad) or "(none given)"}; use tiny and/or egl')
-    results, renders = {}, []
+    renders = [save_render(renderer, options.save_renders) for renderer in renderers] if options.save_renders else []
+    results = {}
     for renderer in renderers:
         print(f'bench_render_perception: {renderer}', file=sys.stderr)
         results[renderer] = detector_rates(renderer, options)
-        if options.save_renders:
-            renders.append(save_render(renderer, options.save_renders))
+        print(f'bench_render_perception: {renderer}: {json.dumps(results[renderer])}', file=sys.stderr)
     print(json.dumps({'seed': options.seed, 'placements': options.placements,
                       'arm_placements': options.arm_placements, 'renderers': results,
                       **({'renders': renders} if renders else {})}))
