@@ -56,6 +56,25 @@ def test_the_shadow_pass_is_off_once_loaded(egl_world):
     assert flag.value == 0
 
 
+def test_the_arm_casts_no_shadow_on_the_table(fresh_world, egl_world):
+    # With the shadow pass on, moving the arm would darken table pixels outside its own
+    # silhouette; without it, only pixels the arm covers (in either pose) change.
+    fresh_world.place_tool('KNIFE')
+    frames, robot_pixels = [], np.zeros((240, 320), bool)
+    for pose in (ARM_IN_VIEW, {name: 0.0 for name in ARM_JOINTS}):
+        fresh_world.robot.reset(pose)
+        egl_world.apply_snapshot(fresh_world.snapshot())
+        frames.append(egl_world.render().astype(int))
+        robot_pixels |= segmentation(egl_world) == egl_world.robot.body_id
+    grown = robot_pixels.copy()
+    for axis in (0, 1):
+        for step in (-1, 1):
+            grown |= np.roll(robot_pixels, step, axis=axis)
+    changed = np.abs(frames[0] - frames[1]).max(axis=2) > 0
+    assert changed.sum() > 1000  # the arm did move in the view
+    assert not (changed & ~grown).any()
+
+
 def test_egl_culling_in_a_worker_never_changes_a_pixel(fresh_world, egl_world):
     world, robot = fresh_world, fresh_world.robot
     world.place_tool('SAW')
