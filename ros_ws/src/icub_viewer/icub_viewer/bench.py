@@ -99,6 +99,7 @@ class BenchClient(Node):
 
     def close(self):
         self.executor_.shutdown()
+        self.thread.join(5)
         self.destroy_node()
 
 
@@ -171,18 +172,23 @@ class Viewer:
 
 def summary(values) -> dict:
     values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return {'n': 0}
     return {'median': round(float(np.median(values)), 3), 'p95': round(float(np.percentile(values, 95)), 3),
             'n': int(values.size)}
 
 
 def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
-    """Commands back to back; the joint-state rate over the same time."""
+    """Commands back to back; the joint-state rate over the same time. A command that is
+    not done (grounding_net aborts one when joint states stop for a second) is counted."""
     start = time.monotonic()
-    first_ms, loop_ms = [], []
+    first_ms, loop_ms, not_done = [], [], 0
     for _ in range(repeats):
         result = client.command(text)
         if result is None:
-            raise RuntimeError(f'{text!r} was not done')
+            not_done += 1
+            time.sleep(1.0)
+            continue
         first_ms.append(result['first_setpoint_ms'])
         loop_ms += result['loop_ms']
         time.sleep(1.0)  # the arm goes home between commands
@@ -190,7 +196,7 @@ def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
     heard = [t for t in list(client.joint_times) if start <= t <= end]
     gaps_ms = np.diff(heard) * 1e3
     return {'joint_state_hz': len(heard) / (end - start), 'joint_state_gap_p95_ms': float(np.percentile(gaps_ms, 95)),
-            'first_setpoint_ms': first_ms, 'loop_ms': loop_ms, 'seconds': end - start}
+            'first_setpoint_ms': first_ms, 'loop_ms': loop_ms, 'not_done': not_done, 'seconds': end - start}
 
 
 def condition_figures(phases: list[dict]) -> dict:
@@ -200,6 +206,7 @@ def condition_figures(phases: list[dict]) -> dict:
         'joint_state_gap_p95_ms': round(float(np.median([p['joint_state_gap_p95_ms'] for p in phases])), 2),
         'command_to_first_setpoint_ms': summary([v for p in phases for v in p['first_setpoint_ms']]),
         'joint_state_to_setpoint_ms': summary([v for p in phases for v in p['loop_ms']]),
+        'commands_not_done': sum(p['not_done'] for p in phases),
     }
 
 
@@ -248,8 +255,9 @@ def main(argv=None) -> int:
                         if viewer:
                             viewer.stop()
         off, on = condition_figures(phases['off']), condition_figures(phases['on'])
-        ratio = lambda key, stat=None: round(  # noqa: E731
-            (on[key][stat] / off[key][stat]) if stat else (on[key] / off[key]), 3)
+        def ratio(key, stat=None):
+            a, b = (on[key].get(stat), off[key].get(stat)) if stat else (on[key], off[key])
+            return round(a / b, 3) if a is not None and b else None
         print(json.dumps({
             'command': args.command, 'rounds': args.rounds, 'repeats_per_phase': args.repeats,
             'viewer_off': off, 'viewer_on': on,
