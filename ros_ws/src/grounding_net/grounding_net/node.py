@@ -9,6 +9,7 @@ arm has reached its set-point (runner.py says why).
 from __future__ import annotations
 
 import json
+import re
 import time
 
 from rclpy.node import Node
@@ -26,6 +27,7 @@ from .live import CheckpointError, LiveNetwork
 from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, Status, Words
 
 WARN_PERIOD_S = 5.0
+NUMBERS = re.compile(r'[\d.]+')
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
 # Commands are queued this deep: a flood is answered or counted by the runner's policy
 # (runner.py), not lost unseen in a short DDS queue.
@@ -86,7 +88,8 @@ class GroundingNode(Node):
             effects = self.runner.on_joint_state(self._now(), list(msg.name), list(msg.position), stamp_ns,
                                                  sequence)
         except InputError as err:
-            self._warn('joint_states', f'ignoring a joint state on {self.resolve_topic_name("icub/joint_states")}: {err}')
+            topic = self.resolve_topic_name('icub/joint_states')
+            self._warn('joint_states', f'ignoring a joint state on {topic}: {err}')
             effects = err.effects  # a non-finite state aborts the command in flight
         self.apply(effects)
 
@@ -146,6 +149,7 @@ class GroundingNode(Node):
 
     def _warn(self, key: str, text: str) -> None:
         # Once per WARN_PERIOD_S per kind: a stream of bad messages must not flood the log.
+        key = f'{key} {NUMBERS.sub("#", text)[:60]}'  # per input and kind of problem
         now = time.monotonic()
         if now - self._warned_at.get(key, -1e9) >= WARN_PERIOD_S:
             self._warned_at[key] = now

@@ -5,6 +5,8 @@ Follows /object_detector/target (pixel centroid) with the neck: gaze shifts on
 angles from gaze.solve_gaze with the iCub's URDF kinematics. The neck angles each frame was
 taken with come from /icub/joint_states (by the target's stamp). Wiring only.
 """
+import math
+
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, JointState
@@ -71,13 +73,19 @@ class HeadTrackerNode(Node):
         return solve_gaze(self.kinematics.eye_pose, self.plane, neck, pixel, centre)
 
     def _on_joint_state(self, msg: JointState):
-        self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position))
+        if not self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position)):
+            names, positions = len(msg.name), len(msg.position)
+            problem = (f'{names} names but {positions} positions' if names != positions
+                       else 'non-finite positions' if not all(map(math.isfinite, msg.position))
+                       else 'none of the neck and torso joints')
+            self._warn(f'joint_states {problem[-12:]}',
+                       f'ignoring a joint state on {self.resolve_topic_name("icub/joint_states")}: {problem}')
 
     def _on_camera_info(self, msg: CameraInfo):
         try:
             seen = intrinsics_from_camera_info(msg)
         except ImageConversionError as err:
-            self._warn('camera_info', f'ignoring camera_info: {err}')
+            self._warn('camera_info', f'ignoring {self.resolve_topic_name("icub/camera/camera_info")}: {err}')
             return
         centre = (seen.cx, seen.cy)
         if centre != self.params.centre or seen.fx != self.plane.camera_matrix[0, 0]:
@@ -95,7 +103,7 @@ class HeadTrackerNode(Node):
         try:
             decision = self.tracker.on_target(self._now(), stamp, msg.point.x, msg.point.y, neck)
         except TargetError as err:
-            self._warn('nan', f'ignored a target on the target topic: {err}')
+            self._warn('nan', f'ignored a target on {self.resolve_topic_name("object_detector/target")}: {err}')
             return
         if decision.note:
             self.get_logger().info(decision.note)

@@ -6,6 +6,7 @@ topics, parameters and QoS to BridgeCore (simulation.py); a bad message gets one
 and changes nothing.
 """
 import dataclasses
+import re
 import time
 
 from rclpy.clock import Clock, ClockType
@@ -27,6 +28,7 @@ from .conversion import ConversionError, joint_command_from_msg, joint_state_msg
 from .simulation import NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
 
 RENDER_RESTART_PERIOD_S = 5.0
+REFUSAL_PERIOD_S = 5.0
 
 
 class ICubBridge(Node):
@@ -61,6 +63,7 @@ class ICubBridge(Node):
             raise StartupError(str(err)) from err
         self.intrinsics = self.core.world.camera.intrinsics
         self._render_failed_at = None
+        self._refused_at: dict = {}
 
         # A driver publishes its streams reliable (REP-2003): best-effort and reliable
         # subscribers can both connect.
@@ -128,7 +131,7 @@ class ICubBridge(Node):
             try:
                 command = apply(*joint_command_from_msg(msg))
             except (ConversionError, CommandError) as err:
-                self.get_logger().error(f'rejected {topic}: {err}; nothing changed')
+                self._refuse(topic, err, f'rejected {topic}: {err}; nothing changed')
                 return
             for warning in command.warnings:
                 self.get_logger().warning(f'{topic}: {warning}')
@@ -138,7 +141,7 @@ class ICubBridge(Node):
         try:
             command = self.core.place_object(msg.data)
         except (CommandError, ValueError, KeyError) as err:
-            self.get_logger().error(f'rejected {topic} {msg.data!r}: {err}; nothing changed')
+            self._refuse(topic, err, f'rejected {topic} {msg.data[:80]!r}: {err}; nothing changed')
             return
         if command.tool is None:
             self.get_logger().info('table cleared')
@@ -149,9 +152,18 @@ class ICubBridge(Node):
         try:
             outcome = self.core.grip(msg.data)
         except CommandError as err:
-            self.get_logger().error(f'rejected {topic} {msg.data!r}: {err}; nothing changed')
+            self._refuse(topic, err, f'rejected {topic} {msg.data[:80]!r}: {err}; nothing changed')
             return
         self.get_logger().info(f'{topic}: {outcome}')
+
+    def _refuse(self, topic, err, text):
+        # Once per REFUSAL_PERIOD_S per topic and kind of problem: a stream of bad messages
+        # must not flood the log, and a huge one is not echoed in full.
+        key = (topic, re.sub(r'[\d.]+', '#', str(err))[:40])
+        now = time.monotonic()
+        if now - self._refused_at.get(key, -1e9) >= REFUSAL_PERIOD_S:
+            self._refused_at[key] = now
+            self.get_logger().error(text if len(text) <= 400 else f'{text[:400]}... ({len(text)} characters)')
 
     def destroy_node(self):
         self.core.close()

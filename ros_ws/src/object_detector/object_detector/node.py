@@ -6,6 +6,7 @@ for the head tracker, and a segmented image. All recognition is in detector.py; 
 only wires topics, parameters and QoS to it.
 """
 import json
+import math
 
 import numpy as np
 from geometry_msgs.msg import PointStamped
@@ -82,13 +83,19 @@ class ObjectDetectorNode(Node):
 
     # --- inputs -------------------------------------------------------------------------
     def _on_joint_state(self, msg: JointState):
-        self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position))
+        if not self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position)):
+            names, positions = len(msg.name), len(msg.position)
+            problem = (f'{names} names but {positions} positions' if names != positions
+                       else 'non-finite positions' if not all(map(math.isfinite, msg.position))
+                       else 'none of the neck and torso joints')
+            self._warn(f'joint_states {problem[-12:]}',
+                       f'ignoring a joint state on {self.resolve_topic_name("icub/joint_states")}: {problem}')
 
     def _on_camera_info(self, msg: CameraInfo):
         try:
             seen = intrinsics_from_camera_info(msg)
         except ImageConversionError as err:
-            self._warn('camera_info', f'ignoring camera_info: {err}')
+            self._warn('camera_info', f'ignoring {self.resolve_topic_name("icub/camera/camera_info")}: {err}')
             return
         k = seen.matrix()
         if (seen.width, seen.height) != (self.intrinsics.width, self.intrinsics.height) or not np.allclose(
@@ -102,7 +109,8 @@ class ObjectDetectorNode(Node):
         try:
             rgb = image_to_rgb(msg, (self.intrinsics.width, self.intrinsics.height))
         except ImageConversionError as err:
-            self._warn(str(err), f'dropped a frame on the image topic: {err}')
+            topic = self.resolve_topic_name('icub/camera/image_raw')
+            self._warn(str(err)[:40], f'dropped a frame on {topic}: {err}')
             return
         joints = self.joints.at(stamp_seconds(msg.header.stamp))
         if joints is None:
