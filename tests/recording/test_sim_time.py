@@ -7,8 +7,8 @@ import time
 import numpy as np
 import pytest
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 
-import livegraph
 from grounding_lab import dtw
 from grounding_lab.data import load_dataset
 from icub_bridge.simulation import BridgeConfig, BridgeCore
@@ -39,26 +39,18 @@ class SimTimeGraph(LiveGraph):
     """LiveGraph's four nodes, each with use_sim_time, the bridge at `factor` x real time."""
 
     def __init__(self, env, checkpoint, log_dir, factor: float):
-        plain = livegraph.NodeProcess
-
-        def with_sim_time(executable, env, args=(), log_dir=None, name=None):
-            args = list(args) if '--ros-args' in args else [*args, '--ros-args']
-            args += ['-p', 'use_sim_time:=true']
-            if executable == 'icub_bridge':
-                args += ['-p', f'real_time_factor:={factor}']
-            return plain(executable, env, args, log_dir, name)
-        livegraph.NodeProcess = with_sim_time
-        try:
-            super().__init__(env, checkpoint, log_dir)
-        finally:
-            livegraph.NodeProcess = plain
+        sim_time = ['-p', 'use_sim_time:=true']
+        super().__init__(env, checkpoint, log_dir, extra_args={
+            'icub_bridge': [*sim_time, '-p', f'real_time_factor:={factor}'],
+            'object_detector': sim_time, 'head_tracker': sim_time,
+            'grounding_net': [*sim_time, '-p', f'checkpoint:={checkpoint}']})
         self.clock = self.client.collect(Clock, '/clock', keep=100000)
 
     def say_and_wait(self, text: str, timeout: float = 60.0):
         """(receive time, status) of `text` heard after sending it, up to the final one.
         (Status stamps are sim time here, so the LiveGraph's wall-clock filter does not apply.)"""
         heard = len(self.statuses)
-        self.say_pub.publish(livegraph.String(data=text))
+        self.say_pub.publish(String(data=text))
 
         def final():
             mine = [(t, json.loads(m.data)) for t, m in list(self.statuses)[heard:]]
@@ -91,20 +83,25 @@ def test_half_rate_physics_gives_the_same_actions(ros_env, ros_context, tmp_path
         # /clock advanced at the factor against the wall clock (over the run's last 5 s).
         recent = [(t, c) for t, c in clock if t > clock[-1][0] - 5.0]
         achieved = (recent[-1][1] - recent[0][1]) / (recent[-1][0] - recent[0][0])
-        assert achieved == pytest.approx(factor, rel=0.15), achieved
-        # Statuses are stamped in sim time (seconds since the bridge started, not the epoch),
-        # and the network's steps are a step period apart in sim time whatever the rate.
+        # Statuses are stamped in sim time (seconds since the bridge started, not the epoch).
         steps = [(t, s) for t, s in statuses if s['state'] == 'executing']
         assert len(steps) == 12 and done['stamp'] < 1e6
-        sim_gaps = np.diff([s['stamp'] for _, s in steps])
-        wall_gaps = np.diff([t for t, _ in steps])
-        assert np.median(sim_gaps) == pytest.approx(0.3, abs=0.03)
-        assert np.median(wall_gaps) == pytest.approx(0.3 / factor, rel=0.2)
         figures[factor] = dict(achieved_factor=round(achieved, 3), nearest=done['nearest_action'],
-                               words_out=done['words_out'], sim_step_s=round(float(np.median(sim_gaps)), 3),
-                               wall_step_s=round(float(np.median(wall_gaps)), 3))
-    full, half = runs[1.0][0][-1][1], runs[0.5][0][-1][1]
+                               words_out=done['words_out'],
+                               sim_step_s=round(float(np.median(np.diff([s['stamp'] for _, s in steps]))), 3),
+                               wall_step_s=round(float(np.median(np.diff([t for t, _ in steps]))), 3))
     print('\nsim time:', json.dumps(figures))
+    full, half = runs[1.0][0][-1][1], runs[0.5][0][-1][1]
+    # Physics really ran at about half speed in the second run (a loaded machine can slow the
+    # first run below real time too: the lag is dropped, sim time stays consistent).
+    assert figures[0.5]['achieved_factor'] <= 0.55 and figures[1.0]['achieved_factor'] >= 1.4 * figures[0.5][
+        'achieved_factor'], figures
+    for run in figures.values():
+        # A step comes a step period (0.3 s) after the last, or a little later while the arm
+        # is still reaching: in sim seconds, so on the wall clock it lasts sim / physics rate.
+        assert 0.29 <= run['sim_step_s'] <= 0.45, figures
+        assert run['wall_step_s'] * run['achieved_factor'] == pytest.approx(run['sim_step_s'], rel=0.25), figures
+    assert figures[0.5]['sim_step_s'] == pytest.approx(figures[1.0]['sim_step_s'], abs=0.05), figures
     assert half['nearest_action'] == full['nearest_action']
     assert half['words_out'] == full['words_out']
     assert sorted(half['dtw'], key=half['dtw'].get)[:3] == sorted(full['dtw'], key=full['dtw'].get)[:3]

@@ -40,12 +40,15 @@ def follow_status(node, topic: str, command: str, since: float, timeout: float, 
     """Print each status of `command` issued after `since`; return the final one."""
     final: list[dict] = []
 
-    def on_status(msg: String):
+    def on_status(msg: String, info) -> None:
         try:
             status = json.loads(msg.data)
         except json.JSONDecodeError:
             return
-        if status.get('command') != command or status.get('stamp', 0.0) < since or final:
+        # When it was sent by the DDS source timestamp (the system clock), not by the status's
+        # own stamp: that is sim time when the graph runs on use_sim_time.
+        sent = info['source_timestamp'] * 1e-9
+        if status.get('command') != command or sent < since or final:
             return
         print(json.dumps(status) if as_json else status_line(status), flush=True)
         if status.get('state') in FINAL_STATES:
