@@ -5,6 +5,10 @@
 # A user's own file can be layered on top: scripts/run_graph.sh --params-file mine.yaml
 /**:
   ros__parameters:
+    # The one switch for simulated time: true, and every node's clock follows the bridge's
+    # /clock (physics time), so timers, timeouts and stamps count simulated seconds
+    # (scripts/run_graph.sh --sim-time sets it; docs/recording.md).
+    use_sim_time: false
     model: iCubGazeboV2_7      # icub-models robot: simulated by the bridge, the head kinematics of the perception nodes
     table_top_z: -0.12         # m, table top in the robot root frame: where the simulator builds it (icub_sim.world.TABLE_TOP_Z)
     tool_top_height: 0.012     # m above the table: the plane both perception nodes measure tools on
