@@ -40,8 +40,9 @@ def test_quick_reproduce(tmp_path):
     assert report.startswith("# Results") and report.index("## Claims") < report.index("## Ablations")
     assert (tmp_path / "default" / "fig7_dtw_after_III.png").is_file()
     ev = json.loads((tmp_path / "evidence.json").read_text())
-    assert set(ev["presets"]) == {"default", "default_other_stage_one", "paper"}
-    for pe in ev["presets"].values():
+    assert set(ev["presets"]) == {"default_paired", "default_split", "paper"}
+    for name in ("default_" + ev["default_stage_one"], "paper"):
+        pe = ev["presets"][name]
         assert set(pe["per_seed"]) == {"trained", "untrained", "stage_I_only", "shuffled_labels"}
         for row in pe["claims"]:
             # 3 seeds: the smallest two-sided Wilcoxon p is 0.25, so nothing can be shown

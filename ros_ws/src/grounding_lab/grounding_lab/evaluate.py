@@ -18,7 +18,7 @@ from scipy.spatial.distance import pdist  # noqa: E402
 
 from . import checkpoint, dtw, scoring  # noqa: E402
 from .config import Config  # noqa: E402
-from .data import IN_ACTION, IN_FEATURES, IN_OBJECT, OUT_SLICES, DatasetError, load_dataset  # noqa: E402
+from .data import DatasetError, load_dataset  # noqa: E402
 from .patterns import build_patterns  # noqa: E402
 from .report import write_report  # noqa: E402
 
@@ -66,7 +66,8 @@ class Run:
 
 
 # Input groups an ablation can silence (set to 0 on every step).
-SILENCE = {"words": (IN_ACTION, IN_OBJECT), "features": (IN_FEATURES,)}
+# Input groups an ablation can silence (set to 0 on every step), by data.Layout slice name.
+SILENCE = {"words": ("in_action", "in_object"), "features": ("in_features",)}
 
 
 def simulate(run, stage, sequences, closed_loop, silence=()):
@@ -74,10 +75,10 @@ def simulate(run, stage, sequences, closed_loop, silence=()):
     pats = run.patterns(sequences)
     for group in silence:
         for cols in SILENCE[group]:
-            pats.static[:, cols] = 0.0
+            pats.static[:, getattr(pats.layout, cols)] = 0.0
     rollout = scoring.run(w_in, w_out, pats, closed_loop)
     produced = scoring.produced_rad(rollout, pats, run.lower, run.upper)
-    distances = dtw.matrix(produced, run.targets)                       # (S, N, 12)
+    distances = dtw.matrix(produced, run.targets)                       # (S, N, actions)
     return pats, rollout, distances
 
 
@@ -110,13 +111,14 @@ def accuracy(run, stage, sequences):
 def word_accuracy(run, rollout, pats, sequences):
     """Share of (seed, command, step) whose action/object word output's argmax is a target word."""
     S, N = rollout.hidden.shape[1], rollout.hidden.shape[2]
-    y = rollout.outputs.view(S, -1, N, 49).numpy()
-    act = y[..., OUT_SLICES["action"]].argmax(-1)                     # (S, T, N)
-    obj = y[..., OUT_SLICES["object"]].argmax(-1)
-    ta = pats.targets[:, OUT_SLICES["action"]].numpy()                # (N, 14), 1 at the target word(s)
-    to = pats.targets[:, OUT_SLICES["object"]].numpy()
-    ok_a = np.take_along_axis(np.broadcast_to(ta[None, None], (*act.shape, 14)), act[..., None], -1)[..., 0] > 0.5
-    ok_o = np.take_along_axis(np.broadcast_to(to[None, None], (*obj.shape, 12)), obj[..., None], -1)[..., 0] > 0.5
+    out = pats.layout.outputs
+    y = rollout.outputs.view(S, -1, N, pats.layout.n_out).numpy()
+    act = y[..., out["action"]].argmax(-1)                            # (S, T, N)
+    obj = y[..., out["object"]].argmax(-1)
+    ta = pats.targets[:, out["action"]].numpy()                       # (N, action words), 1 at the target word(s)
+    to = pats.targets[:, out["object"]].numpy()
+    ok_a = np.take_along_axis(np.broadcast_to(ta[None, None], (*act.shape, ta.shape[-1])), act[..., None], -1)[..., 0] > 0.5
+    ok_o = np.take_along_axis(np.broadcast_to(to[None, None], (*obj.shape, to.shape[-1])), obj[..., None], -1)[..., 0] > 0.5
     return {"action_word": float(ok_a.mean()), "object_word": float(ok_o.mean()),
             "action_word_last_step": float(ok_a[:, -1].mean()), "object_word_last_step": float(ok_o[:, -1].mean())}
 
@@ -164,7 +166,7 @@ def hidden_nearest_compatible(run, stage, test, rollout, seqs):
     out = {}
     for t in CLUSTER_STEPS:
         h_inc = rollout.hidden[t].numpy()                             # (S, trials, H)
-        h_cmp = comp_roll.hidden[t].numpy()                           # (S, 12, H)
+        h_cmp = comp_roll.hidden[t].numpy()                           # (S, commands, H)
         dist = np.linalg.norm(h_inc[:, :, None] - h_cmp[:, None], axis=-1)
         out[f"T{t}"] = interval((dist.argmin(-1) == seen_idx[None]).mean(1))
     return out
@@ -176,12 +178,18 @@ def dendrograms(run, stage, test, path):
     k = run.seeds.index(run.best)
     comp = [s for s in compatible_sequences(run, test == "abstract_noun") if s["iterative"]]
     first = run.actions[0]
+    # The conflicting words come from the other actions of the first action's class (those
+    # with another tool), a quarter and three quarters of the way through them: in the
+    # paper's lexicon HIT (its HAMMER) and DRAW.
+    same = [a for a in run.actions if run.iterative_of[a] == run.iterative_of[first]
+            and run.tool_of[a] != run.tool_of[first]]
+    noun_action, verb_action = same[len(same) // 4], same[3 * len(same) // 4]
     if test == "verb":
-        extra = run.command(run.actions[4], run.tool_of[first], run.tool_of[first], first)      # DRAW KNIFE
+        extra = run.command(verb_action, run.tool_of[first], run.tool_of[first], first)             # DRAW KNIFE
     elif test == "noun":
-        extra = run.command(first, run.tool_of[run.actions[2]], run.tool_of[first], first)      # CHOP HAMMER
+        extra = run.command(first, run.tool_of[noun_action], run.tool_of[first], first)             # CHOP HAMMER
     else:
-        extra = run.command(run.parent_of[first], run.tool_of[run.actions[2]], run.tool_of[first], first)  # USE HAMMER
+        extra = run.command(run.parent_of[first], run.tool_of[noun_action], run.tool_of[first], first)  # USE HAMMER
     seqs = comp + [extra]
     pats, rollout, _ = simulate(run, stage, seqs, True)
     labels = [n + (" (sees " + extra["tool"] + ")" if i == len(seqs) - 1 else "") for i, n in enumerate(pats.names)]
@@ -257,19 +265,20 @@ def pca_figure(run, path):
     k = run.seeds.index(run.best)
     seqs2, seqs3 = compatible_sequences(run, False), compatible_sequences(run, True)
     _, roll, _ = simulate(run, 3, seqs2 + seqs3, True)
-    h = roll.hidden[:, k].numpy()                                     # (T, 24, H)
+    n = len(seqs2)
+    h = roll.hidden[:, k].numpy()                                     # (T, 2n, H)
     flat = h.transpose(1, 0, 2).reshape(-1, h.shape[-1])
     centred = flat - flat.mean(0)
     _, sv, vt = np.linalg.svd(centred, full_matrices=False)
     explained = (sv ** 2 / (sv ** 2).sum())
-    pcs = (centred @ vt[:3].T).reshape(24, -1, 3)
+    pcs = (centred @ vt[:3].T).reshape(2 * n, -1, 3)
     fig = plt.figure(figsize=(8, 7))
     ax = fig.add_subplot(projection="3d")
     groups = [("Training II iterative", 0, True, "red"), ("Training II non-iterative", 0, False, "blue"),
-              ("Training III iterative", 12, True, "green"), ("Training III non-iterative", 12, False, "black")]
+              ("Training III iterative", n, True, "green"), ("Training III non-iterative", n, False, "black")]
     seqs = seqs2 + seqs3
     for label, offset, iterative, colour in groups:
-        idx = [offset + i for i in range(12) if seqs[offset + i]["iterative"] == iterative]
+        idx = [offset + i for i in range(n) if seqs[offset + i]["iterative"] == iterative]
         p = pcs[idx].reshape(-1, 3)
         ax.scatter(p[:, 0], p[:, 1], p[:, 2], c=colour, label=label, s=14, marker="o" if offset == 0 else "^")
     ax.set_xlabel(f"PC1 ({explained[0]:.0%})")
@@ -282,15 +291,15 @@ def pca_figure(run, path):
     plt.close(fig)
     # Overlap across seeds: distance between "CHOP KNIFE" and "USE KNIFE" hidden trajectories,
     # against the distance between different actions' stage II trajectories.
-    hs = roll.hidden.numpy()                                          # (T, S, 24, H)
+    hs = roll.hidden.numpy()                                          # (T, S, 2n, H)
     per_seed_3pc = []
     for s in range(hs.shape[1]):
         x = hs[:, s].transpose(1, 0, 2).reshape(-1, hs.shape[-1])
         sv_s = np.linalg.svd(x - x.mean(0), compute_uv=False)
         per_seed_3pc.append(float((sv_s[:3] ** 2).sum() / (sv_s ** 2).sum()))
-    pair = np.linalg.norm(hs[:, :, :12] - hs[:, :, 12:], axis=-1).mean((0, 2))
+    pair = np.linalg.norm(hs[:, :, :n] - hs[:, :, n:], axis=-1).mean((0, 2))
     other = np.mean([np.linalg.norm(hs[:, :, i] - hs[:, :, j], axis=-1).mean(0)
-                     for i in range(12) for j in range(12) if i != j], axis=0)
+                     for i in range(n) for j in range(n) if i != j], axis=0)
     return {"figure": path.name, "explained_variance_3pc": explained[:3].round(4).tolist(),
             "explained_variance_3pc_total": float(explained[:3].sum()),
             "explained_variance_3pc_all_seeds": {"median": float(np.median(per_seed_3pc)),
@@ -346,7 +355,7 @@ def evaluate(run_dir, data_path=None):
     p3_only = run.patterns(seq3)
     r["fig7"] = gray_maps(run, d3[:, idx3], p3_only,
                           "After stage III: DTW of USE/MAKE commands vs targets (cf. paper Fig. 7)", run.dir / "fig7_dtw_after_III.png")
-    acc3["stage_II_commands_after_III"] = float(scoring.nearest_scores(d3[:, :12], run.patterns(seq2), run.names, run.iterative_of)["correct_all"].mean())
+    acc3["stage_II_commands_after_III"] = float(scoring.nearest_scores(d3[:, :len(seq2)], run.patterns(seq2), run.names, run.iterative_of)["correct_all"].mean())
     r["accuracy"] = {"after_II": acc2, "after_III": acc3}
     r["incompatible"] = {"noun_after_II": incompatible(run, 2, "noun"), "verb_after_II": incompatible(run, 2, "verb"),
                          "noun_after_III": incompatible(run, 3, "abstract_noun")}

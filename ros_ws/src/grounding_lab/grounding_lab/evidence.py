@@ -16,16 +16,20 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from . import claims, measures, nulls, stats
 from .config import get_preset
-from .data import load_dataset
+from .data import Layout, load_dataset
 from .evaluate import Run
+from .stages import train_stages
 from .train import SHIPPED_SEED_CRITERION, train_run
 
-SHUFFLE_SEED = 20170101          # the derangements of the shuffled-label null
+SHUFFLE_SEED = 20170101          # the derangements of the shuffled-label null: seed + group
+SHUFFLE_GROUPS = 5               # seed k hears the words of derangement k % 5
 GRID_LEARNING_RATES = (0.01, 0.05, 0.2)
 GRID_MOMENTA = (0.0, 0.5, 0.9)
+GRID_SEEDS = 10                  # per grid point (the preset point itself: 25, in the presets part)
 QUICK = {"seeds": 3, "max_epochs": 300}
 
 
@@ -53,22 +57,27 @@ def as_lists(per_seed):
     return {k: np.round(v, 6).tolist() for k, v in per_seed.items()}
 
 
-def train_with_nulls(name, config, dataset, runs, log):
+def train_with_nulls(name, config, dataset, runs, log, shuffled=True):
     """Train `config`, its shuffled-label null (from the same stage I), measure all four."""
     t0 = time.perf_counter()
     m = train_run(config, runs / name, dataset=dataset, show_progress=False)
-    log(f"{name}: trained {config.seeds} seeds in {m['train_seconds']:.0f} s, best seed {m['best_seed']}")
-    shuffled = nulls.shuffle_labels(dataset, SHUFFLE_SEED)
-    ms = train_run(config, runs / f"{name}_shuffled", dataset=shuffled, prior=m["_results"][:1], show_progress=False)
-    log(f"{name}: shuffled-label null trained (II, III) in {ms['train_seconds']:.0f} s")
+    log(f"{name}: trained {config.seeds} seeds in {m['train_seconds']:.0f} s, shipped seed {m['best_seed']}")
     trained, untrained, stage1 = null_runs(runs / name, dataset)
-    shuffled_run = Run(runs / f"{name}_shuffled", dataset=dataset)   # evaluated on the true commands
     measured = {"trained": measures.per_seed(trained), "untrained": measures.per_seed(untrained),
-                "stage_I_only": measures.per_seed(stage1), "shuffled_labels": measures.per_seed(shuffled_run)}
-    log(f"{name}: measured trained and 3 nulls")
+                "stage_I_only": measures.per_seed(stage1)}
+    ms = None
+    if shuffled:
+        groups = [nulls.shuffle_labels(dataset, SHUFFLE_SEED + g) for g in range(SHUFFLE_GROUPS)]
+        ms = train_run(config, runs / f"{name}_shuffled", dataset=dataset, prior=m["_results"][:1],
+                       show_progress=False, group_datasets=groups,
+                       group_of=np.arange(config.seeds) % SHUFFLE_GROUPS)
+        log(f"{name}: shuffled-label null trained (II, III) in {ms['train_seconds']:.0f} s")
+        # evaluated on the true commands, like every other condition
+        measured["shuffled_labels"] = measures.per_seed(Run(runs / f"{name}_shuffled", dataset=dataset))
+    log(f"{name}: measured trained and {len(measured) - 1} nulls")
     return {"config": config.to_dict(), "best_seed": m["best_seed"], "train_seconds": m["train_seconds"],
-            "shuffled_train_seconds": ms["train_seconds"], "stages": m["stages"],
-            "shuffled_stages": ms["stages"], "wall_seconds": time.perf_counter() - t0,
+            "shuffled_train_seconds": ms["train_seconds"] if ms else None, "stages": m["stages"],
+            "shuffled_stages": ms["stages"] if ms else None, "wall_seconds": time.perf_counter() - t0,
             "claims": claims.claims_table(measured),
             "II_vs_III": {
                 "accuracy_after_III": stats.paired_test(measured["trained"]["accuracy_after_III"],
@@ -87,27 +96,73 @@ GRID_FIGURES = ("accuracy_after_II", "accuracy_after_III", "accuracy_after_III_a
                 "fig4_paper_pattern", "fig7_paper_pattern", "III_minus_II_accuracy")
 
 
-def grid_point(config, dataset, runs, name):
-    m = train_run(config, runs / name, dataset=dataset, show_progress=False)
-    per = measures.per_seed(Run(runs / name, dataset=dataset))
-    return {"learning_rate": config.learning_rate, "momentum": config.momentum,
-            "train_seconds": m["train_seconds"],
-            "seeds_converged": {s: v["seeds_converged"] for s, v in m["stages"].items()},
-            "figures": {f: stats.t_interval(per[f]) for f in GRID_FIGURES if f in per},
-            "seeds_with_paper_pattern": {f: int(per[f].sum()) for f in ("fig4_paper_pattern", "fig7_paper_pattern")},
-            "paired_II_vs_III": stats.paired_test(per["accuracy_after_III"], per["accuracy_after_II"])}
-
-
-def sensitivity(base, dataset, runs, log, quick, reuse=None):
-    points = []
-    lrs, moms = ((0.05, 0.2), (0.9,)) if quick else (GRID_LEARNING_RATES, GRID_MOMENTA)
-    for lr in lrs:
-        for mom in moms:
-            cfg = replace(base, learning_rate=lr, momentum=mom)
-            points.append(grid_point(cfg, dataset, runs, f"paper_lr{lr}_m{mom}"))
-            log(f"grid lr {lr} momentum {mom}: after II {points[-1]['figures']['accuracy_after_II']['mean']:.3f}, "
-                f"after III {points[-1]['figures']['accuracy_after_III']['mean']:.3f}")
+def grid_runs(configs, dataset, log):
+    """Train every config (same seeds, differing only in learning rate / momentum / classic
+    Jordan) in one batched call per classic setting, then measure each like any run."""
+    from .data import normalisation_limits
+    from .stages import initial_weights
+    from .train import stage_blob
+    base = configs[0]
+    lower, upper = normalisation_limits(dataset, base)
+    init = initial_weights(base, Layout.of(dataset))
+    S, points = base.seeds, []
+    for classic in sorted({c.classic_jordan for c in configs}):
+        batch = [c for c in configs if c.classic_jordan == classic]
+        cfg = replace(base, classic_jordan=classic)
+        start = tuple(torch.cat([w] * len(batch)) for w in init)
+        lr = np.repeat([c.learning_rate for c in batch], S)
+        mom = np.repeat([c.momentum for c in batch], S)
+        t0 = time.perf_counter()
+        results = train_stages(dataset, cfg, lower, upper, start=start, learning_rate=lr, momentum=mom)
+        seconds = time.perf_counter() - t0
+        log(f"grid: {len(batch)} settings x {S} seeds (classic Jordan {classic}) trained in {seconds:.0f} s")
+        for i, c in enumerate(batch):
+            part = slice(i * S, (i + 1) * S)
+            stages = [dict(stage_blob(r), w_in=r.w_in[part].double(), w_out=r.w_out[part].double()) for r in results]
+            blob = {"config": c.to_dict(), "normalisation": {"lower": list(map(float, lower)),
+                                                            "upper": list(map(float, upper))},
+                    "seeds": list(range(c.first_seed, c.first_seed + S)), "best_seed": c.first_seed, "stages": stages}
+            per = measures.per_seed(Run(None, blob=blob, dataset=dataset))
+            points.append({"learning_rate": c.learning_rate, "momentum": c.momentum, "classic_jordan": classic,
+                           "train_seconds_batch": seconds,
+                           "seeds_converged": {str(k + 1): int(r.converged[part].sum()) for k, r in enumerate(results)},
+                           "figures": {f: stats.t_interval(per[f]) for f in GRID_FIGURES if f in per},
+                           "seeds_with_paper_pattern": {f: int(per[f].sum()) for f in ("fig4_paper_pattern",
+                                                                                        "fig7_paper_pattern")},
+                           "paired_II_vs_III": stats.paired_test(per["accuracy_after_III"], per["accuracy_after_II"])})
+            log(f"grid lr {c.learning_rate} momentum {c.momentum} classic {classic}: after II "
+                f"{points[-1]['figures']['accuracy_after_II']['mean']:.3f}, after III "
+                f"{points[-1]['figures']['accuracy_after_III']['mean']:.3f}")
     return points
+
+
+def default_run_name(stage_one=None):
+    """The run folder of the default preset with this stage I (the preset's own by default)."""
+    return f"default_{stage_one or get_preset('default').stage_one}"
+
+
+def presets_part(data_path, dataset, runs, log, size):
+    """The paper preset and the default preset with both stage I versions, each with all
+    three nulls, so the default's stage I can be chosen on complete figures."""
+    default = get_preset("default", data_path=data_path, **size)
+    out = {}
+    for stage_one in ("paired", "split"):
+        name = default_run_name(stage_one)
+        out[name] = train_with_nulls(name, replace(default, stage_one=stage_one), dataset, runs, log)
+    out["paper"] = train_with_nulls("paper", get_preset("paper", data_path=data_path, **size), dataset, runs, log)
+    return out
+
+
+def grid_part(data_path, dataset, log, quick):
+    """The paper preset over learning rate x momentum, and classic Jordan training at the
+    paper preset's own rate and momentum, all networks of one kind in one batched call."""
+    paper = get_preset("paper", data_path=data_path, **(QUICK if quick else {"seeds": GRID_SEEDS}))
+    lrs, moms = ((0.05, 0.2), (0.9,)) if quick else (GRID_LEARNING_RATES, GRID_MOMENTA)
+    configs = [replace(paper, learning_rate=lr, momentum=m) for lr in lrs for m in moms]
+    configs.append(replace(paper, classic_jordan=True))
+    points = grid_runs(configs, dataset, log)
+    return {"base": paper.to_dict(), "seeds": paper.seeds, "points": [p for p in points if not p["classic_jordan"]],
+            "classic_jordan": next(p for p in points if p["classic_jordan"])}
 
 
 def main(argv=None):
@@ -117,29 +172,43 @@ def main(argv=None):
     p.add_argument("--out", default="results", help="results folder (evidence.json; run folders under OUT/runs)")
     p.add_argument("--quick", action="store_true", help="CI size: 3 seeds, 300 epochs, a 2-point grid")
     p.add_argument("--data", help="dataset file (default data/dataset_v1.json)")
+    p.add_argument("--part", choices=("all", "presets", "grid", "merge", "default-run"), default="all",
+                   help="presets / grid: one half (two processes can share the two cores), "
+                        "merge: join the halves into evidence.json, default-run: print the default preset's run folder")
     a = p.parse_args(argv)
     out = Path(a.out)
     runs = out / "runs"
+    out.mkdir(parents=True, exist_ok=True)
     log = Log()
     size = QUICK if a.quick else {}
     data_path = a.data or "data/dataset_v1.json"
-    dataset = load_dataset(data_path)
-    ev = {"quick": a.quick, "data": data_path, "shipped_seed_criterion": SHIPPED_SEED_CRITERION,
-          "shuffle_seed": SHUFFLE_SEED, "verdict_rule": claims.__doc__.split("\n\n")[1].replace("\n", " "),
-          "chance_accuracy": measures.CHANCE, "presets": {}}
-    default = get_preset("default", data_path=data_path, **size)
-    paper = get_preset("paper", data_path=data_path, **size)
-    for name, cfg in (("default", default),
-                      ("default_other_stage_one", replace(default, stage_one="split" if default.stage_one == "paired"
-                                                          else "paired")),
-                      ("paper", paper)):
-        ev["presets"][name] = train_with_nulls(name, cfg, dataset, runs, log)
-    ev["sensitivity"] = {"base": paper.to_dict(), "seeds": paper.seeds,
-                         "points": sensitivity(paper, dataset, runs, log, a.quick)}
-    ev["seconds"] = time.perf_counter() - log.t0
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "evidence.json").write_text(json.dumps(ev, indent=1))
-    log(f"wrote {out / 'evidence.json'}")
+    if a.part in ("all", "presets", "grid"):
+        dataset = load_dataset(data_path)
+    if a.part in ("all", "presets"):
+        part = {"presets": presets_part(data_path, dataset, runs, log, size), "seconds": time.perf_counter() - log.t0}
+        (out / "evidence_presets.json").write_text(json.dumps(part))
+        log("presets done")
+    if a.part in ("all", "grid"):
+        t0 = time.perf_counter()
+        part = {"sensitivity": grid_part(data_path, dataset, log, a.quick), "seconds": time.perf_counter() - t0}
+        (out / "evidence_grid.json").write_text(json.dumps(part))
+        log("grid done")
+    if a.part == "default-run":
+        print(runs / default_run_name())
+        return 0
+    if a.part in ("all", "merge"):
+        presets = json.loads((out / "evidence_presets.json").read_text())
+        grid = json.loads((out / "evidence_grid.json").read_text())
+        ev = {"quick": a.quick, "data": data_path, "shipped_seed_criterion": SHIPPED_SEED_CRITERION,
+              "shuffle_seed": SHUFFLE_SEED, "verdict_rule": " ".join(claims.__doc__.split("\n\n")[1].split()),
+              "chance_accuracy": measures.CHANCE, "default_stage_one": get_preset("default").stage_one,
+              "presets": presets["presets"],
+              "sensitivity": grid["sensitivity"],
+              "seconds": {"presets": presets["seconds"], "grid": grid["seconds"]}}
+        (out / "evidence.json").write_text(json.dumps(ev, indent=1))
+        (out / "evidence_presets.json").unlink()
+        (out / "evidence_grid.json").unlink()
+        log(f"wrote {out / 'evidence.json'}")
     return 0
 
 

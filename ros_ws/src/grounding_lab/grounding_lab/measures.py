@@ -7,15 +7,21 @@ All trajectories are closed loop (the net's own motor output fed back, as the ro
 """
 import numpy as np
 
+from icub_sim.lexicon import load_lexicon
+
 from . import scoring
-from .data import OUT_SLICES
 from .evaluate import CLUSTER_STEPS, compatible_sequences, incompatible_trials, simulate
 
-CHANCE = 1 / 12          # a trajectory nearest its own target among 12 by chance
+def chance(lexicon):
+    """A trajectory nearest its own target among all the lexicon's actions, by chance."""
+    return 1 / len(lexicon["actions"])
+
+
+CHANCE = chance(load_lexicon().raw)      # the default lexicon's (evidence.py reports it)
 
 
 def accuracy(run, stage, seqs, silence=()):
-    """(S,) share of commands nearest their own target among their class and among all 12."""
+    """(S,) share of commands nearest their own target among their class and among all targets."""
     pats, _, d = simulate(run, stage, seqs, True, silence)
     s = scoring.nearest_scores(d, pats, run.names, run.iterative_of)
     return (s["correct_all"] & s["correct_class"]).mean(1), s, pats, d
@@ -84,7 +90,7 @@ def overlap_ratio(run):
     different actions' commands, after stage III (Fig. 9's overlap, as a number)."""
     seqs2, seqs3 = compatible_sequences(run, False), compatible_sequences(run, True)
     _, roll, _ = simulate(run, 3, seqs2 + seqs3, True)
-    hs = roll.hidden.numpy()                                          # (T, S, 24, H)
+    hs = roll.hidden.numpy()                                          # (T, S, 2n, H)
     n = len(seqs2)
     pair = np.linalg.norm(hs[:, :, :n] - hs[:, :, n:], axis=-1).mean((0, 2))
     other = np.mean([np.linalg.norm(hs[:, :, i] - hs[:, :, j], axis=-1).mean(0)
@@ -93,15 +99,16 @@ def overlap_ratio(run):
 
 
 def word_production(run, stage, prefix):
-    """Words silent, the 12 tools seen: per seed share of (command, step) whose arg-max
+    """Words silent, each tool seen: per seed share of (command, step) whose arg-max
     action word is the seen tool's action (or, separately, its action or abstract word) and
     whose arg-max object word is the seen tool."""
     seqs = compatible_sequences(run, False)
     _, roll, _ = simulate(run, stage, seqs, True, ("words",))
     S, N = roll.hidden.shape[1], roll.hidden.shape[2]
-    y = roll.outputs.view(S, -1, N, 49).numpy()                       # (S, T, N, 49)
-    act = y[..., OUT_SLICES["action"]].argmax(-1)
-    obj = y[..., OUT_SLICES["object"]].argmax(-1)
+    out = roll.layout.outputs
+    y = roll.outputs.view(S, -1, N, roll.layout.n_out).numpy()       # (S, T, N, n_out)
+    act = y[..., out["action"]].argmax(-1)
+    obj = y[..., out["object"]].argmax(-1)
     words, objects = run.dataset["action_words"], run.dataset["object_words"]
     basic = np.array([words.index(s["action"]) for s in seqs])
     abstract = np.array([words.index(run.parent_of[s["action"]]) for s in seqs])

@@ -21,7 +21,7 @@ proprioception), whatever `closed_loop_training` says for stages II and III.
 """
 from dataclasses import replace
 
-from .data import IN_FEATURES, OUT_SLICES, stage_sequences
+from .data import stage_sequences
 from .patterns import build_patterns
 
 KINDS = ("action", "object")
@@ -43,14 +43,15 @@ def split_patterns(dataset, config, lower, upper):
     """Patterns for the split stage I: vision zeroed on the action sequences, per-kind masks."""
     seqs = split_sequences(dataset)
     pats = build_patterns(dataset, seqs, config, lower, upper)
+    out = pats.layout.outputs
     for n, s in enumerate(seqs):
         pats.mask[n] = 0.0
-        pats.mask[n, OUT_SLICES["joints"]] = 1.0
+        pats.mask[n, out["joints"]] = 1.0
         if s["kind"] == "action":
-            pats.static[n, IN_FEATURES] = 0.0       # vision silent
-            pats.targets[n, OUT_SLICES["features"]] = 0.0
+            pats.static[n, pats.layout.in_features] = 0.0       # vision silent
+            pats.targets[n, out["features"]] = 0.0
         else:
-            pats.mask[n, OUT_SLICES["features"]] = 1.0
+            pats.mask[n, out["features"]] = 1.0
     pats.names = [f"(stage I {s['kind']}) {s['action'] if s['kind'] == 'action' else s['tool']}" for s in seqs]
     return pats
 

@@ -21,7 +21,10 @@ def fmt(x, unit):
 
 
 def fmt_ci(d, unit="share"):
-    return f"{fmt(d['mean'], unit)} [{fmt(d['ci95'][0], unit)}, {fmt(d['ci95'][1], unit)}]"
+    lo, hi = d["ci95"]
+    if unit == "share":                     # a share's interval stays within [0, 1]
+        lo, hi = max(lo, 0.0), min(hi, 1.0)
+    return f"{fmt(d['mean'], unit)} [{fmt(lo, unit)}, {fmt(hi, unit)}]"
 
 
 def fmt_p(p):
@@ -130,12 +133,18 @@ def evidence_sections(evd):
 NULL_NAMES_ALL = ("trained", "untrained", "stage_I_only", "shuffled_labels")
 
 
+def preset_evidence(evd, preset):
+    """evidence.json's entry for a preset; the default's is the run with its own stage I."""
+    return evd["presets"][f"default_{evd['default_stage_one']}" if preset == "default" else preset]
+
+
 def stage_one_section(evd):
     P = evd["presets"]
-    a, b = P["default"], P["default_other_stage_one"]
+    a, b = P["default_paired"], P["default_split"]
     L = ["## Stage I, both versions (default preset's other settings; trained networks)", "",
          "*paired*: the file's stage I (each action with its own tool's features); *split*: Sect. 5.1 (actions with the "
-         "vision silent, objects with the arm still, teacher-forced). The default's choice is argued in docs/network.md.", "",
+         f"vision silent, objects with the arm still, teacher-forced). The default preset uses `{evd['default_stage_one']}`; "
+         "docs/network.md argues the choice from these figures.", "",
          "| figure | " + " | ".join(f"stage I {x['config']['stage_one']}" for x in (a, b)) + " |", "|---|---|---|"]
     keys = [("closed loop after II", "accuracy_after_II"), ("closed loop after III (24)", "accuracy_after_III"),
             ("language only after II", "language_only_accuracy_after_II"),
@@ -150,8 +159,6 @@ def stage_one_section(evd):
     L.append(f"| stage I only: vision alone picks the action (vision only after II, stage I weights) | "
              f"{fmt_ci(a['intervals']['stage_I_only']['vision_only_accuracy_after_II'])} | "
              f"{fmt_ci(b['intervals']['stage_I_only']['vision_only_accuracy_after_II'])} |")
-    L.append("| claims that agree | " + " | ".join(str(sum(r["verdict"] == AGREES for r in x["claims"])) + f"/{len(x['claims'])}"
-                                              for x in (a, b)) + " |")
     return L + [""]
 
 
@@ -163,15 +170,19 @@ def sensitivity_section(evd):
          "| lr | momentum | seeds converged I/II/III | after II | after III (24) | USE/MAKE after III | PAINT nearest CUT "
          "(share of seeds) | seeds with Fig. 4 pattern | with Fig. 7 12/12 | II vs III: W, p |",
          "|---|---|---|---|---|---|---|---|---|---|"]
-    for p in s["points"]:
+    points = s["points"] + ([s["classic_jordan"]] if s.get("classic_jordan") else [])
+    for p in points:
         f = p["figures"]
         conv = "/".join(str(v) for v in p["seeds_converged"].values())
         t = p["paired_II_vs_III"]
-        L.append(f"| {p['learning_rate']} | {p['momentum']} | {conv} | {fmt_ci(f['accuracy_after_II'])} | "
+        L.append(f"| {p['learning_rate']}{' (classic Jordan)' if p.get('classic_jordan') else ''} | {p['momentum']} | {conv} | {fmt_ci(f['accuracy_after_II'])} | "
                  f"{fmt_ci(f['accuracy_after_III'])} | {fmt_ci(f['accuracy_after_III_abstract'])} | "
                  f"{pct(f['fig4_PAINT_nearest_CUT']['mean']) if 'fig4_PAINT_nearest_CUT' in f else '-'} | "
                  f"{p['seeds_with_paper_pattern']['fig4_paper_pattern']} | {p['seeds_with_paper_pattern']['fig7_paper_pattern']} | "
                  f"{t['statistic']:.0f}, {fmt_p(t['p'])} |")
+    if not s.get("classic_jordan"):
+        L += ["", "Classic Jordan training (state units as plain inputs): not run, the batched trainer does not "
+              "implement `classic_jordan` yet."]
     return L + [""]
 
 
@@ -186,19 +197,20 @@ def main(argv=None):
         combined[p] = headline(ev, tr)
         combined[p]["claims"] = {r["key"]: {"verdict": r["verdict"], "trained": r["trained"],
                                             "p": {n: t["p"] for n, t in r["tests"].items()}}
-                                 for r in evd["presets"][p]["claims"]}
+                                 for r in preset_evidence(evd, p)["claims"]}
     (out / "metrics.json").write_text(json.dumps(combined, indent=2))
     L = ["# Results: Jordan P-RNN grounding USE / MAKE", "",
          "Produced by `scripts/reproduce.sh`" + (" **--quick** (3 seeds, 300 epochs: a CI check, not a result)" if evd["quick"] else "")
-         + f" in {evd['seconds'] / 60:.1f} min of training and measurement. Per-preset reports with every figure: "
+         + f" ({evd['seconds']['presets'] / 60:.1f} min for the presets and their nulls, {evd['seconds']['grid'] / 60:.1f} "
+         "min for the grid, two processes). Per-preset reports with every figure: "
          + ", ".join(f"[{p}]({p}/report.md)" for p in presets) + ". Numbers: `metrics.json`, per seed: `evidence.json`.", "",
-         "## Claims", "", f"Verdict rule: {evd['verdict_rule']}", "",
+         "## Claims", "", evd["verdict_rule"], "",
          "Nulls: *untrained* = each seed's initial weights; *stage I only* = each seed after stage I; *shuffled labels* = "
          "stages II and III trained from the same stage I with every sequence hearing another sequence's words "
-         f"(derangements, seed {evd['shuffle_seed']}). All figures closed loop, per seed, then mean over seeds with a 95% "
+         f"(five derangements, seeds {evd['shuffle_seed']} + k; seed k of the networks takes number k mod 5). All figures closed loop, per seed, then mean over seeds with a 95% "
          "t-interval. Shares of trials unless a number is shown.", ""]
     for p in presets:
-        L += claims_section(p, evd["presets"][p])
+        L += claims_section(p, preset_evidence(evd, p))
     L += [f"Shipped seed (the per-preset reports' single-seed figures, `best.pt`): {evd['shipped_seed_criterion']}.", ""]
     L += evidence_sections(evd) + stage_one_section(evd) + sensitivity_section(evd)
     L += ["## Accuracy and convergence (trained networks)", "",

@@ -46,10 +46,10 @@ def stage_blob(r):
             "motor_mse_end": r.motor_mse_end.tolist(), "curve": torch.tensor(r.curve)}
 
 
-def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, prior=None):
-    """Train and save a run folder. dataset: train on this dict instead of the config's file
-    (the shuffled-label null); prior: StageResults of stage I to start from (training then
-    runs stages II and III only)."""
+def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, prior=None, **train_kwargs):
+    """Train and save a run folder. dataset: train on this dict instead of the config's file;
+    prior: StageResults of stage I to start from (training then runs stages II and III only);
+    train_kwargs: stages.train_stages's group_datasets / group_of (the shuffled-label null)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     dataset = load_dataset(config.data_path) if dataset is None else dataset
@@ -69,11 +69,11 @@ def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, pr
 
     t0 = time.perf_counter()
     if prior is None:
-        results = train_stages(dataset, config, lower, upper, progress, max_epochs)
+        results = train_stages(dataset, config, lower, upper, progress, max_epochs, **train_kwargs)
     else:
         start = (prior[-1].w_in, prior[-1].w_out)
         results = list(prior) + train_stages(dataset, config, lower, upper, progress, max_epochs, start,
-                                             first_stage=len(prior) + 1)
+                                             first_stage=len(prior) + 1, **train_kwargs)
     seconds = time.perf_counter() - t0
     bar.update(total - bar.n)
     bar.close()
