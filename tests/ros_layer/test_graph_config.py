@@ -49,6 +49,9 @@ def test_every_key_of_a_node_section_is_a_parameter_it_declares_with_that_type(d
 
 def test_every_shared_key_is_declared_by_at_least_two_nodes_with_that_type(declared):
     for key, value in load_params().get(ALL_NODES, {}).items():
+        if key == 'use_sim_time':
+            assert isinstance(value, bool)  # rclpy's own parameter: every node has it
+            continue
         users = [node for node in NODES if key in declared[node]]
         assert len(users) >= 2, f'{key!r} is shared in {params_file()} but only {users} declare it'
         for node in users:
