@@ -2,7 +2,8 @@
 # tests) must agree on. Every node is started with --params-file on this file
 # (scripts/run_graph.sh, scripts/demo.sh, the benchmarks, tests/livegraph.py), and
 # tests/ros_layer/test_graph_config.py fails if a key here is not a parameter the node declares.
-# A user's own file can be layered on top: scripts/run_graph.sh --params-file mine.yaml
+# A user's own file can be layered on top: scripts/run_graph.sh --params-file mine.yaml.
+# Node sections are /**/<node>, so they reach the nodes in any namespace (__ns:=/robot1).
 /**:
   ros__parameters:
     # The one switch for simulated time: true, and every node's clock follows the bridge's
@@ -13,7 +14,7 @@
     table_top_z: -0.12         # m, table top in the robot root frame: where the simulator builds it (icub_sim.world.TABLE_TOP_Z)
     tool_top_height: 0.012     # m above the table: the plane both perception nodes measure tools on
 
-icub_bridge:
+/**/icub_bridge:
   ros__parameters:
     # The arm reaches each set-point in two thirds of a network step (grounding_net's
     # step_period) and settles in the last third, so the joints the next step reads are the
@@ -22,7 +23,7 @@ icub_bridge:
     camera_rate: 15.0
     joint_state_rate: 100.0
 
-grounding_net:
+/**/grounding_net:
   ros__parameters:
     step_period: 0.3
     joint_timeout: 1.0

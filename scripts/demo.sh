@@ -26,6 +26,8 @@ pairs=()
 if [[ $# -ge 1 ]]; then pairs+=("$1=${2:-}"); fi
 
 bash "$ROOT/scripts/setup.sh"
+# The command's words and the tool are checked against the lexicon before anything starts.
+"$ROOT/.venv/bin/python" -m grounding_net.demo --check "${pairs[@]}"
 CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" | tail -n 1)"
 mkdir -p "$OUT" "$LOG_DIR"
 

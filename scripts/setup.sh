@@ -3,6 +3,7 @@
 # (editable), plus .venv-colcon for building ros_ws with colcon. Idempotent: a stamp of
 # the inputs' hash lets a second run finish in well under a second.
 set -euo pipefail
+if [[ " $* " == *" --help "* || " $* " == *" -h "* ]]; then sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0; fi
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 PYTHON="${PYTHON:-python3}"

@@ -30,11 +30,3 @@ def tool_features(tool: Tool) -> np.ndarray:
 def feature_table(lexicon: Lexicon) -> dict[str, np.ndarray]:
     return {tool.name: tool_features(tool) for tool in lexicon.tools}
 
-
-def tool_from_features(lexicon: Lexicon, features) -> Tool | None:
-    """The tool whose features equal these exactly, or None."""
-    features = np.asarray(features, dtype=float)
-    for tool in lexicon.tools:
-        if np.array_equal(tool_features(tool), features):
-            return tool
-    return None

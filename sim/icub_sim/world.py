@@ -11,11 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet
-from pybullet_utils import bullet_client
 
 from . import egl
 from .camera import HeadCamera
 from .lexicon import Lexicon, load_lexicon
+from .quiet import direct_client
 from .robot import DEFAULT_MODEL, HAND_DH_XYZ, HAND_LINK, HEAD_LINK, ICubRobot
 from .tools import build_tool
 
@@ -68,7 +68,7 @@ class World:
                physics: bool = True, renderer: str = 'tiny') -> 'World':
         """renderer: 'tiny' or 'egl' (camera.RENDERERS); egl.RendererUnavailable if egl cannot run."""
         camera = HeadCamera(renderer=renderer)
-        client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        client = direct_client()
         if renderer == 'egl':
             try:  # before any body: the plugin draws only what is created after it
                 egl.load(client)

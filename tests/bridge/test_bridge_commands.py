@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from icub_bridge.commands import CommandError, parse_object_command, validate_joint_command
+from icub_bridge.commands import RobotCommandError, parse_object_command, validate_joint_command
 from icub_bridge.conversion import ConversionError, joint_command_from_msg, joint_state_msg
 from icub_ros.stamps import stamp_from_seconds
 
@@ -35,7 +35,7 @@ def test_out_of_limit_positions_are_clamped_and_warned():
     (['neck_yaw', 'neck_yaw'], [0.1, 0.2], 'more than once'),
 ])
 def test_bad_joint_commands_are_rejected_with_the_reason(names, positions, reason):
-    with pytest.raises(CommandError, match=reason):
+    with pytest.raises(RobotCommandError, match=reason):
         validate_joint_command(names, positions, LIMITS, 'head')
 
 
@@ -62,7 +62,7 @@ def test_object_commands(text, expected):
     ('NONE 1', 'no arguments'),
 ])
 def test_malformed_object_commands_are_rejected(text, reason):
-    with pytest.raises(CommandError, match=reason):
+    with pytest.raises(RobotCommandError, match=reason):
         parse_object_command(text, TOOLS)
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from icub_bridge.commands import CommandError
+from icub_bridge.commands import RobotCommandError
 from icub_bridge.simulation import (HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore,
                                     home_arm_positions)
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
@@ -77,9 +77,9 @@ def test_bad_commands_leave_the_set_points_alone(core):
     goals = robot.goals(ARM_JOINTS + NECK_JOINTS).copy()
     for names, positions in ((['r_elbow', 'neck_yaw'], [1.0, 0.1]), (['r_elbow'], [math.nan]),
                              (['r_elbow'], [1.0, 2.0]), ([], [])):
-        with pytest.raises(CommandError):
+        with pytest.raises(RobotCommandError):
             core.command_arm(names, positions)
-    with pytest.raises(CommandError):
+    with pytest.raises(RobotCommandError):
         core.command_neck(['r_elbow'], [1.0])
     np.testing.assert_array_equal(robot.goals(ARM_JOINTS + NECK_JOINTS), goals)
 
@@ -96,7 +96,7 @@ def test_arm_commands_use_the_arm_duration(core):
 def test_place_object_and_its_errors(core):
     core.place_object('KNIFE -0.3 0.05 0.2')
     assert core.world.tool_name == 'KNIFE'
-    with pytest.raises(CommandError, match='SPOON'):
+    with pytest.raises(RobotCommandError, match='SPOON'):
         core.place_object('SPOON')
     with pytest.raises(ValueError, match='off the table'):
         core.place_object('SAW 3 3')

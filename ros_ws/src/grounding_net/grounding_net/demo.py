@@ -143,9 +143,12 @@ def main(argv=None) -> int:
     parser.add_argument('pairs', nargs='*', help='"COMMAND=TOOL" (default: a tour of basic and abstract commands)')
     parser.add_argument('--out', default='out/demo')
     parser.add_argument('--dataset', default=str(paths.share_file('grounding_net', paths.DATASET)))
+    parser.add_argument('--check', action='store_true', help='only check the commands and tools, start nothing')
     args = parser.parse_args(argv)
     dataset = load_dataset(args.dataset)
     pairs = parse_pairs(args.pairs or DEFAULT_TOUR, dataset)
+    if args.check:
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rclpy.init()

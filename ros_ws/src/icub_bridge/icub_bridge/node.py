@@ -23,7 +23,7 @@ from icub_ros.stamps import stamp_from_seconds
 from icub_sim.render_process import RenderError
 from icub_sim.robot import DEFAULT_MODEL
 
-from .commands import CommandError
+from .commands import RobotCommandError
 from .conversion import ConversionError, joint_command_from_msg, joint_state_msg
 from .simulation import NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
 
@@ -130,7 +130,7 @@ class ICubBridge(Node):
         def on_joint_command(msg):
             try:
                 command = apply(*joint_command_from_msg(msg))
-            except (ConversionError, CommandError) as err:
+            except (ConversionError, RobotCommandError) as err:
                 self._refuse(topic, err, f'rejected {topic}: {err}; nothing changed')
                 return
             for warning in command.warnings:
@@ -140,7 +140,7 @@ class ICubBridge(Node):
     def _on_object(self, msg, topic='sim/object'):
         try:
             command = self.core.place_object(msg.data)
-        except (CommandError, ValueError, KeyError) as err:
+        except (RobotCommandError, ValueError, KeyError) as err:
             self._refuse(topic, err, f'rejected {topic} {msg.data[:80]!r}: {err}; nothing changed')
             return
         if command.tool is None:
@@ -151,7 +151,7 @@ class ICubBridge(Node):
     def _on_grasp(self, msg, topic='icub/right_hand/grasp'):
         try:
             outcome = self.core.grip(msg.data)
-        except CommandError as err:
+        except RobotCommandError as err:
             self._refuse(topic, err, f'rejected {topic} {msg.data[:80]!r}: {err}; nothing changed')
             return
         self.get_logger().info(f'{topic}: {outcome}')

@@ -16,6 +16,7 @@ from . import paths
 NODES = ('icub_bridge', 'object_detector', 'head_tracker', 'grounding_net')
 PARAMS_FILE = 'config/graph.yaml'
 ALL_NODES = '/**'
+ANY_NAMESPACE = '/**/'  # a section '/**/icub_bridge' reaches the node in any namespace (__ns)
 
 
 def params_file() -> Path:
@@ -23,10 +24,11 @@ def params_file() -> Path:
 
 
 def load_params(path: str | Path | None = None) -> dict[str, dict]:
-    """{node or '/**': {parameter: value}} of a params file."""
+    """{node or '/**': {parameter: value}} of a params file ('/**/node' sections as 'node')."""
     import yaml  # PyYAML comes with the ROS packages
     raw = yaml.safe_load(Path(path or params_file()).read_text()) or {}
-    return {node: dict((body or {}).get('ros__parameters', {})) for node, body in raw.items()}
+    return {node.removeprefix(ANY_NAMESPACE): dict((body or {}).get('ros__parameters', {}))
+            for node, body in raw.items()}
 
 
 def node_params(node: str, path: str | Path | None = None) -> dict:

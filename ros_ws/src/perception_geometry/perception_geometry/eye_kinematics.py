@@ -7,9 +7,9 @@ and the head camera model of icub_sim, the same one that draws the frames.
 from __future__ import annotations
 
 import pybullet
-from pybullet_utils import bullet_client
 
 from icub_sim.camera import HeadCamera
+from icub_sim.quiet import direct_client
 from icub_sim.robot import DEFAULT_MODEL, HEAD_LINK, ICubRobot
 
 from perception_geometry.table_geometry import EyePose
@@ -23,7 +23,7 @@ class EyeKinematics:
 
     @classmethod
     def load(cls, model: str = DEFAULT_MODEL) -> 'EyeKinematics':
-        client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+        client = direct_client()
         return cls(client, ICubRobot.load(client, model), HeadCamera())
 
     def eye_pose(self, joint_angles: dict[str, float]) -> EyePose:
