@@ -7,13 +7,12 @@
   <maintainer email="maintainers@users.noreply.example">iCub grounding maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- No rclpy: a pure library. torch (CPU), dtaidistance and icub_sim are pip-installed by scripts/setup.sh -->
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-pytorch</exec_depend>
-
+  <!-- pip-installed by scripts/setup.sh: dtaidistance, icub_sim -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

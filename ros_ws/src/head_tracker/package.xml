@@ -7,11 +7,14 @@
   <maintainer email="maintainers@users.noreply.example">iCub grounding maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>object_detector</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-
+  <exec_depend>icub_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>object_detector</exec_depend>
+  <exec_depend>perception_geometry</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <!-- pip-installed by scripts/setup.sh: icub_sim, pybullet -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -8,12 +8,14 @@
   <license>Apache-2.0</license>
 
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>icub_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <!-- icub_sim (sim/, pybullet, icub-models) is pip-installed by scripts/setup.sh -->
-  <exec_depend>python3-numpy</exec_depend>
-
+  <!-- pip-installed by scripts/setup.sh: icub_sim -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

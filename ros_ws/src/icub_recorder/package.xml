@@ -7,16 +7,13 @@
   <maintainer email="maintainers@users.noreply.example">iCub grounding maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>grounding_lab</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>icub_ros</exec_depend>
-  <!-- PyPI: mcap, mcap-ros2-support (requirements.txt) -->
-
+  <!-- pip-installed by scripts/setup.sh: icub_sim, mcap, mcap_ros2 -->
   <test_depend>python3-pytest</test_depend>
+  <!-- PyPI: mcap, mcap-ros2-support (requirements.txt) -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -7,10 +7,9 @@
   <maintainer email="maintainers@users.noreply.example">iCub grounding maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- Pure: no rclpy. icub_sim (sim/, pybullet, icub-models) is pip-installed by scripts/setup.sh -->
-  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
-
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- pip-installed by scripts/setup.sh: icub_sim, pybullet -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -1,9 +1,9 @@
-"""grounding_demo: drive a running graph through commands and show what the robot did.
+"""Drive a running graph through commands and show what the robot did (scripts/demo.sh).
 
 For each (command, tool): place the tool, wait until the detector sees it, save what the
 iCub sees, say the command, wait until it is done, then print the nearest trained action
 and save a picture of the executed joint trajectory against the trained one.
-    grounding_demo --out out/demo "USE KNIFE=KNIFE" "CHOP HAMMER=KNIFE"
+    python -m grounding_net.demo --out out/demo "USE KNIFE=KNIFE" "CHOP HAMMER=KNIFE"
 """
 from __future__ import annotations
 

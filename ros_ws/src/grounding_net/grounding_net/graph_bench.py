@@ -1,4 +1,4 @@
-"""grounding_bench: latency of the live graph, printed as one JSON line.
+"""Latency of the live graph, printed as one JSON line (scripts/bench_graph.sh).
 
 Against a running graph: places a tool, sends the same command several times and measures
 the time from publishing the command to receiving the first arm set-point, plus the

@@ -27,10 +27,7 @@ def _stamp_ns(header) -> int:
 
 
 def _dtw():
-    try:  # the offline ML's package; grounding_net held it before the split
-        from grounding_lab import dtw
-    except ImportError:
-        from grounding_net import dtw
+    from grounding_lab import dtw  # the live node's own DTW (imported late: dtaidistance is slow to load)
     return dtw
 
 
