@@ -8,7 +8,6 @@ import threading
 import time
 from pathlib import Path
 
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -31,7 +30,7 @@ class NodeProcess:
     """A node started as a subprocess; stopped by its own PID only."""
 
     def __init__(self, executable: str, env: dict, args=(), log_dir: Path | None = None,
-                 name: str | None = None):
+                 name: str | None = None, new_session: bool = False):
         self.name = name or executable
         command = [str(VENV_BIN / executable) if (VENV_BIN / executable).exists() else executable,
                    *args]
@@ -39,8 +38,9 @@ class NodeProcess:
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f'{self.name}-{os.getpid()}-{time.monotonic_ns()}.log'
         self._log = open(self.log_path, 'w')
+        # new_session: a process group of its own, to be signalled as a terminal does (killpg)
         self.process = subprocess.Popen(command, env=env, stdout=self._log,
-                                        stderr=subprocess.STDOUT, cwd=ROOT)
+                                        stderr=subprocess.STDOUT, cwd=ROOT, start_new_session=new_session)
 
     @property
     def pid(self) -> int:

@@ -299,8 +299,8 @@ def test_a_tool_never_recognised_is_rejected_after_the_scene_timeout(runner):
     runner.on_scene_change(0.1)
     assert runner.on_command(0.2, 'CUT SAW') == []
     assert 'busy' in runner.on_command(0.3, 'USE PEN')[0].fields['reason']   # one waits at a time
-    assert runner.on_tick(5.0) == []
-    rejected = statuses(runner.on_tick(5.2), 'rejected')
+    assert runner.on_tick(10.0) == []
+    rejected = statuses(runner.on_tick(10.2), 'rejected')
     assert rejected and 'tool not yet recognised' in rejected[0].fields['reason']
 
 

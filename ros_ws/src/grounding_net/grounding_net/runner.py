@@ -48,10 +48,11 @@ class RunnerConfig:
     # scene's once settle_count messages in a row agree. Features equal to the last scene's
     # may still come from frames taken before the change (a busy detector works through its
     # queue), so they count only when heard same_scene_settle after the change (a 1.5 s wait
-    # sufficed in 48 of 48 probes, issue 12). A command waits at most scene_timeout for that.
+    # sufficed in 48 of 48 probes, issue 12). A command waits at most scene_timeout for that
+    # (a loaded machine's camera pipeline was seen 7 s behind a placement).
     settle_count: int = 3
     same_scene_settle: float = 1.5  # s
-    scene_timeout: float = 5.0      # s
+    scene_timeout: float = 10.0     # s
     # Flood policy: a token bucket of answers; commands beyond it are counted, not answered.
     answer_rate: float = 100.0      # answers per second, sustained
     answer_burst: int = 100         # answers at once
@@ -279,7 +280,8 @@ class CommandRunner:
             return [Status('rejected', echo(text), {'reason': str(err)})]
         self.execution = self.live.start(command, features, echo(text))
         accepted = Status('accepted', self.execution.text, {
-            'words': command.text, 'grip': self.execution.grip, 'steps': self.execution.steps})
+            'words': command.text, 'grip': self.execution.grip, 'steps': self.execution.steps,
+            'features': [int(v) for v in features]})  # the tool's code it latched, for the record
         # The first set-point goes out now, not a period later.
         return [accepted, Grasp(self.execution.grip), *self._step(now, joints)]
 

@@ -1,0 +1,273 @@
+"""A soak of the supervised graph: many random valid and invalid commands, random placements.
+
+`python -m grounding_net.soak --commands 200` (scripts/soak.sh) starts scripts/run_graph.sh,
+then for each command: a valid one places its tool at a random spot and says the command at
+once (the network must wait for the detector to settle on the new tool, runner.py); an invalid
+one says something the parser must refuse. Every command's text is unique (a bracketed tag,
+which the parser ignores), so each answer is matched to its command. At the end, one JSON line:
+commands, valid, invalid, done, wrong (a valid command done as another action, or a valid one
+rejected or aborted, or an invalid one accepted), unanswered (no final status in time), aborted,
+crashes (a node that died, from run_graph's log), restarts and the duration. Progress goes to
+stderr. The supervised-graph harness is reused by tests/reliability.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float32MultiArray, String
+
+from grounding_lab.data import load_dataset
+from icub_ros import qos
+
+from .runner import echo
+
+ROOT = Path(__file__).resolve().parents[4]
+FINAL = ('done', 'rejected', 'aborted')
+# Deep enough that a flood of answers is not lost in this client's own queue.
+DEEP_STATUS = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Where a tool can lie and the robot still sees it (the spots the system tests use, widened).
+PLACE_X, PLACE_Y, PLACE_YAW = (-0.32, -0.26), (0.04, 0.13), (-1.0, 1.2)
+INVALID = ('FLY{i} KITE', '', 'USE', 'USE KNIFE HAMMER [{i}]', 'KNIFE USE [{i}]', 'X{i}' * 700,
+           '\ufffd\ufffd{i}', 'USE [{i}] KITE', 'SLICE SLICE [{i}]')
+
+
+class SupervisedGraph:
+    """scripts/run_graph.sh as a process group of its own, as a terminal would start it."""
+
+    def __init__(self, env: dict, log_dir: Path, args=('--no-setup',)):
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.ready = self.log_dir / 'ready'
+        self.ready.unlink(missing_ok=True)
+        env = {**env, 'GRAPH_LOG_DIR': str(self.log_dir), 'GRAPH_READY_FILE': str(self.ready)}
+        self.out_path = self.log_dir / 'run_graph.out'
+        self._out = open(self.out_path, 'w')
+        self.process = subprocess.Popen(['bash', str(ROOT / 'scripts' / 'run_graph.sh'), *args], env=env,
+                                        stdout=self._out, stderr=subprocess.STDOUT, cwd=ROOT,
+                                        start_new_session=True)
+
+    def wait_ready(self, timeout: float = 120.0) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and self.process.poll() is None:
+            if self.ready.exists():
+                return True
+            time.sleep(0.2)
+        return False
+
+    def output(self) -> str:
+        if not self._out.closed:
+            self._out.flush()
+        return self.out_path.read_text(errors='replace')
+
+    def node_log(self, name: str) -> str:
+        path = self.log_dir / f'{name}.log'
+        return path.read_text(errors='replace') if path.exists() else ''
+
+    def logs(self, tail: int = 2500) -> str:
+        names = sorted(p.stem for p in self.log_dir.glob('*.log'))
+        return '\n'.join([f'--- run_graph\n{self.output()[-tail:]}'] +
+                         [f'--- {n}\n{self.node_log(n)[-tail:]}' for n in names])
+
+    def pid_of(self, name: str) -> int | None:
+        pids = re.findall(rf'started {re.escape(name)} \(pid (\d+)', self.output())
+        return int(pids[-1]) if pids else None
+
+    def restarts(self) -> int:
+        return len(re.findall(r'; restart \d+ of', self.output()))
+
+    def crashes(self) -> int:
+        """Nodes that died (a non-zero status or a signal), as run_graph.sh logged them."""
+        return len(re.findall(r'exited \(status [1-9]', self.output()))
+
+    def signal_group(self, sig=signal.SIGINT) -> None:
+        os.killpg(self.process.pid, sig)
+
+    def stop(self, sig=signal.SIGINT, again_after: float | None = 0.3, timeout: float = 30.0) -> int:
+        """Stop it as a terminal's Ctrl-C does: `sig` to the whole process group, and (the
+        impatient user) once more during the shutdown."""
+        if self.process.poll() is None:
+            try:
+                self.signal_group(sig)
+                if again_after is not None:
+                    time.sleep(again_after)
+                    self.signal_group(sig)
+                self.process.wait(timeout)
+            except ProcessLookupError:
+                pass
+            except subprocess.TimeoutExpired:
+                os.killpg(self.process.pid, signal.SIGKILL)
+                self.process.wait(5)
+        self._out.close()
+        return self.process.returncode
+
+
+class Talker:
+    """The soak's own node: places tools, says commands, keeps every status (spun in a thread)."""
+
+    def __init__(self, name: str = 'soak'):
+        self.node = Node(f'{name}_{os.getpid()}')
+        self.statuses: list[dict] = []
+        self.features: list = []
+        self._lock = threading.Lock()
+        self.node.create_subscription(String, 'grounding/status', self._on_status, DEEP_STATUS)
+        self.node.create_subscription(Float32MultiArray, 'object_detector/features',
+                                      lambda msg: self.features.append(time.monotonic()), qos.LATEST)
+        self.say_pub = self.node.create_publisher(String, 'grounding/command', qos.COMMAND)
+        self.place_pub = self.node.create_publisher(String, 'sim/object', qos.COMMAND)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def _on_status(self, msg: String) -> None:
+        with self._lock:
+            self.statuses.append(json.loads(msg.data))
+
+    def wait_wired(self, timeout: float = 60.0) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            # The network and the bridge listen, and the detector has seen a first frame.
+            if (self.say_pub.get_subscription_count() and self.place_pub.get_subscription_count() >= 2
+                    and self.features and self.ready_count()):
+                return True
+            time.sleep(0.1)
+        return False
+
+    def of(self, text: str, after: int = 0) -> list[dict]:
+        """The statuses of `text` (as the node echoes it), from the after-th status on."""
+        echoed = echo(text)
+        with self._lock:
+            return [s for s in self.statuses[after:] if s.get('command') == echoed and s['state'] != 'ready']
+
+    def ready_count(self) -> int:
+        with self._lock:
+            return sum(s['state'] == 'ready' for s in self.statuses)
+
+    def say(self, text: str, timeout: float = 30.0) -> list[dict]:
+        """Say `text`; its statuses up to the final one ([] or no final one: unanswered)."""
+        with self._lock:
+            after = len(self.statuses)
+        self.say_pub.publish(String(data=text))
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            mine = self.of(text, after)
+            if mine and mine[-1]['state'] in FINAL:
+                return mine
+            time.sleep(0.05)
+        return self.of(text, after)
+
+    def place(self, text: str) -> None:
+        self.place_pub.publish(String(data=text))
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._thread.join(timeout=2)
+
+
+def trained_commands(dataset_path: Path) -> list[tuple[str, str, str]]:
+    dataset = load_dataset(dataset_path)
+    return [(s['action_word'], s['object_word'], s['action']) for s in dataset['sequences'] if s['stage'] in (2, 3)]
+
+
+def random_placement(rng: random.Random, tool: str) -> str:
+    return (f'{tool} {rng.uniform(*PLACE_X):.3f} {rng.uniform(*PLACE_Y):.3f} '
+            f'{rng.uniform(*PLACE_YAW):.2f}')
+
+
+def judge(kind: str, expected: str | None, statuses: list[dict]) -> str:
+    """'done', 'rejected' (an invalid command, as it should be), 'wrong', 'aborted' or 'unanswered'."""
+    if not statuses or statuses[-1]['state'] not in FINAL:
+        return 'unanswered'
+    final = statuses[-1]
+    if final['state'] == 'aborted':
+        return 'aborted'
+    if kind == 'invalid':
+        return 'rejected' if [s['state'] for s in statuses] == ['rejected'] else 'wrong'
+    return 'done' if final['state'] == 'done' and final.get('nearest_action') == expected else 'wrong'
+
+
+def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, dataset_path: Path,
+         progress=None) -> dict:
+    """Run the commands against a graph that is up; the counts (no crash or restart figures)."""
+    rng = random.Random(seed)
+    trained = trained_commands(dataset_path)
+    counts = dict(commands=0, valid=0, invalid=0, done=0, rejected=0, wrong=0, unanswered=0, aborted=0)
+    wrong_examples = []
+    for i in range(commands):
+        if rng.random() < invalid_fraction:
+            kind, expected = 'invalid', None
+            text = rng.choice(INVALID).format(i=i)
+        else:
+            kind = 'valid'
+            action_word, object_word, expected = rng.choice(trained)
+            talker.place(random_placement(rng, object_word))
+            text = f'{action_word} [soak {i}] {object_word}'
+        counts['commands'] += 1
+        counts[kind] += 1
+        started = time.monotonic()
+        statuses = talker.say(text)
+        verdict = judge(kind, expected, statuses)
+        counts[verdict] += 1
+        if verdict in ('wrong', 'unanswered', 'aborted') and len(wrong_examples) < 10:
+            wrong_examples.append({'text': text[:60], 'expected': expected,
+                                   'final': statuses[-1] if statuses else None})
+        if progress:
+            progress(f'soak {i + 1}/{commands}: {kind} {text[:40]!r} -> {verdict} '
+                     f'({time.monotonic() - started:.1f} s)')
+    counts['examples'] = wrong_examples
+    return counts
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='soak', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--commands', type=int, default=200, help='how many commands (default 200)')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--invalid-fraction', type=float, default=0.3)
+    parser.add_argument('--log-dir', type=Path, default=None, help='graph logs (default: a temporary folder)')
+    args = parser.parse_args(argv)
+    log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix='soak-'))
+    progress = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
+    started = time.monotonic()
+    graph = SupervisedGraph(dict(os.environ), log_dir)
+    rclpy.init()
+    talker = None
+    try:
+        if not graph.wait_ready():
+            progress(f'soak: the graph did not come up\n{graph.logs()}')
+            return 1
+        talker = Talker()
+        if not talker.wait_wired():
+            progress('soak: nobody listens to grounding/command and sim/object')
+            return 1
+        counts = soak(talker, args.commands, args.seed, args.invalid_fraction,
+                      ROOT / 'data' / 'dataset_v1.json', progress)
+    finally:
+        if talker is not None:
+            talker.close()
+        rclpy.try_shutdown()
+        stop_status = graph.stop()
+    counts.update(crashes=graph.crashes(), restarts=graph.restarts(), stop_status=stop_status,
+                  duration_s=round(time.monotonic() - started, 1), seed=args.seed, log_dir=str(log_dir))
+    print(json.dumps(counts))
+    return 0 if counts['wrong'] == counts['unanswered'] == counts['crashes'] == 0 else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
