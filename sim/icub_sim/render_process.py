@@ -131,7 +131,10 @@ class MeshCulling:
 
 def serve(connection, settings: RenderSettings) -> None:
     """The worker's main loop: snapshot in, frame bytes out, until STOP or the pipe closes."""
+    # The parent stops it (STOP, or the pipe closing): a terminal's Ctrl-C or SIGTERM to the
+    # whole process group must not kill it under the parent's feet.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     if settings.niceness:
         os.nice(settings.niceness)
     from .egl import RendererUnavailable
@@ -144,8 +147,8 @@ def serve(connection, settings: RenderSettings) -> None:
         connection.send((FAILED, f'{type(err).__name__}: {err}'))
         return
     culling = MeshCulling(world) if settings.cull_hidden else None
-    connection.send(READY)
     try:
+        connection.send(READY)  # inside: a parent stopped during our start is a clean end too
         while True:
             try:
                 snapshot = connection.recv()
