@@ -35,15 +35,16 @@ bash scripts/setup.sh
 [[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh
 
 mkdir -p "$out"
-echo "== training and measuring every condition (grounding_lab.evidence), two processes, nice 10"
-# The presets (with their nulls) and the paper preset's grid are independent: one process
-# each, so both cores work; nice 10 so that other people's work on the machine comes first.
-nice -n 10 python -m grounding_lab.evidence --out "$out" --part presets "${evidence_args[@]}" 2>&1 | sed -u 's/^/[presets] /' &
-presets_pid=$!
-nice -n 10 python -m grounding_lab.evidence --out "$out" --part grid "${evidence_args[@]}" 2>&1 | sed -u 's/^/[grid] /' &
-grid_pid=$!
-wait "$presets_pid"
-wait "$grid_pid"
+echo "== training and measuring every condition (grounding_lab.evidence), one process per part, nice 10"
+# The parts are independent: one process each, so every core works; nice 10 so that other
+# people's work on the machine comes first.
+pids=()
+for part in default_paired default_split paper grid; do
+  nice -n 10 python -m grounding_lab.evidence --out "$out" --part "$part" "${evidence_args[@]}" 2>&1 \
+    | sed -u "s/^/[$part] /" &
+  pids+=($!)
+done
+for pid in "${pids[@]}"; do wait "$pid"; done
 python -m grounding_lab.evidence --out "$out" --part merge "${evidence_args[@]}"
 default_run="$(python -m grounding_lab.evidence --out "$out" --part default-run)"
 for preset in default paper; do

@@ -141,16 +141,14 @@ def default_run_name(stage_one=None):
     return f"default_{stage_one or get_preset('default').stage_one}"
 
 
-def presets_part(data_path, dataset, runs, log, size):
-    """The paper preset and the default preset with both stage I versions, each with all
-    three nulls, so the default's stage I can be chosen on complete figures."""
-    default = get_preset("default", data_path=data_path, **size)
-    out = {}
-    for stage_one in ("paired", "split"):
-        name = default_run_name(stage_one)
-        out[name] = train_with_nulls(name, replace(default, stage_one=stage_one), dataset, runs, log)
-    out["paper"] = train_with_nulls("paper", get_preset("paper", data_path=data_path, **size), dataset, runs, log)
-    return out
+PRESET_RUNS = ("default_paired", "default_split", "paper")
+
+
+def preset_config(name, data_path, size):
+    """The config of one of PRESET_RUNS: the paper preset, or the default with a stage I."""
+    if name == "paper":
+        return get_preset("paper", data_path=data_path, **size)
+    return get_preset("default", data_path=data_path, stage_one=name.split("_")[1], **size)
 
 
 def grid_part(data_path, dataset, log, quick):
@@ -172,9 +170,11 @@ def main(argv=None):
     p.add_argument("--out", default="results", help="results folder (evidence.json; run folders under OUT/runs)")
     p.add_argument("--quick", action="store_true", help="CI size: 3 seeds, 300 epochs, a 2-point grid")
     p.add_argument("--data", help="dataset file (default data/dataset_v1.json)")
-    p.add_argument("--part", choices=("all", "presets", "grid", "merge", "default-run"), default="all",
-                   help="presets / grid: one half (two processes can share the two cores), "
-                        "merge: join the halves into evidence.json, default-run: print the default preset's run folder")
+    parts = PRESET_RUNS + ("grid",)
+    p.add_argument("--part", choices=("all",) + parts + ("merge", "default-run"), default="all",
+                   help="one of the independent parts (" + ", ".join(parts) + ": separate processes can share "
+                        "the cores), merge: join the parts into evidence.json, default-run: print the default "
+                        "preset's run folder")
     a = p.parse_args(argv)
     out = Path(a.out)
     runs = out / "runs"
@@ -182,32 +182,31 @@ def main(argv=None):
     log = Log()
     size = QUICK if a.quick else {}
     data_path = a.data or "data/dataset_v1.json"
-    if a.part in ("all", "presets", "grid"):
-        dataset = load_dataset(data_path)
-    if a.part in ("all", "presets"):
-        part = {"presets": presets_part(data_path, dataset, runs, log, size), "seconds": time.perf_counter() - log.t0}
-        (out / "evidence_presets.json").write_text(json.dumps(part))
-        log("presets done")
-    if a.part in ("all", "grid"):
-        t0 = time.perf_counter()
-        part = {"sensitivity": grid_part(data_path, dataset, log, a.quick), "seconds": time.perf_counter() - t0}
-        (out / "evidence_grid.json").write_text(json.dumps(part))
-        log("grid done")
     if a.part == "default-run":
         print(runs / default_run_name())
         return 0
+    todo = parts if a.part == "all" else (a.part,) if a.part in parts else ()
+    if todo:
+        dataset = load_dataset(data_path)
+    for part in todo:
+        t0 = time.perf_counter()
+        if part == "grid":
+            result = grid_part(data_path, dataset, log, a.quick)
+        else:
+            result = train_with_nulls(part, preset_config(part, data_path, size), dataset, runs, log)
+        (out / f"evidence_{part}.json").write_text(json.dumps({"result": result, "seconds": time.perf_counter() - t0}))
+        log(f"{part} done")
     if a.part in ("all", "merge"):
-        presets = json.loads((out / "evidence_presets.json").read_text())
-        grid = json.loads((out / "evidence_grid.json").read_text())
+        got = {part: json.loads((out / f"evidence_{part}.json").read_text()) for part in parts}
         ev = {"quick": a.quick, "data": data_path, "shipped_seed_criterion": SHIPPED_SEED_CRITERION,
               "shuffle_seed": SHUFFLE_SEED, "verdict_rule": " ".join(claims.__doc__.split("\n\n")[1].split()),
               "chance_accuracy": measures.CHANCE, "default_stage_one": get_preset("default").stage_one,
-              "presets": presets["presets"],
-              "sensitivity": grid["sensitivity"],
-              "seconds": {"presets": presets["seconds"], "grid": grid["seconds"]}}
+              "presets": {part: got[part]["result"] for part in PRESET_RUNS},
+              "sensitivity": got["grid"]["result"],
+              "seconds": {part: got[part]["seconds"] for part in parts}}
         (out / "evidence.json").write_text(json.dumps(ev, indent=1))
-        (out / "evidence_presets.json").unlink()
-        (out / "evidence_grid.json").unlink()
+        for part in parts:
+            (out / f"evidence_{part}.json").unlink()
         log(f"wrote {out / 'evidence.json'}")
     return 0
 

@@ -9,6 +9,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .claims import AGREES
 from .report import ci, pct
 
@@ -186,6 +188,33 @@ def sensitivity_section(evd):
     return L + [""]
 
 
+def claims_figure(pe, title, path):
+    """Every claim's per-seed figure: trained networks beside each null, one dot per seed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = pe["claims"]
+    conds = [c for c in NULL_NAMES_ALL if c in pe["per_seed"]]
+    cols = 5
+    fig, axes = plt.subplots((len(rows) + cols - 1) // cols, cols, figsize=(3.2 * cols, 2.9 * ((len(rows) + cols - 1) // cols)))
+    for ax, row in zip(axes.flat, rows):
+        for i, c in enumerate(conds):
+            y = pe["per_seed"][c][row["metric"]]
+            x = i + (np.arange(len(y)) - len(y) / 2) * 0.6 / max(len(y), 1)
+            ax.plot(x, y, "o", ms=3, color="k" if c == "trained" else "tab:gray")
+            ax.plot([i - 0.35, i + 0.35], [np.mean(y)] * 2, color="tab:red", lw=2)
+        ax.set_xticks(range(len(conds)), [c.replace("_", " ") for c in conds], rotation=30, ha="right", fontsize=7)
+        ax.set_title(f"{row['key']}: {row['verdict']}", fontsize=8)
+        ax.tick_params(axis="y", labelsize=7)
+    for ax in list(axes.flat)[len(rows):]:
+        ax.axis("off")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path.name
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     out, presets = Path(argv[0]), argv[1:]
@@ -201,8 +230,8 @@ def main(argv=None):
     (out / "metrics.json").write_text(json.dumps(combined, indent=2))
     L = ["# Results: Jordan P-RNN grounding USE / MAKE", "",
          "Produced by `scripts/reproduce.sh`" + (" **--quick** (3 seeds, 300 epochs: a CI check, not a result)" if evd["quick"] else "")
-         + f" ({evd['seconds']['presets'] / 60:.1f} min for the presets and their nulls, {evd['seconds']['grid'] / 60:.1f} "
-         "min for the grid, two processes). Per-preset reports with every figure: "
+         + " (minutes per part, each its own process: "
+         + ", ".join(f"{k} {v / 60:.1f}" for k, v in evd["seconds"].items()) + "). Per-preset reports with every figure: "
          + ", ".join(f"[{p}]({p}/report.md)" for p in presets) + ". Numbers: `metrics.json`, per seed: `evidence.json`.", "",
          "## Claims", "", evd["verdict_rule"], "",
          "Nulls: *untrained* = each seed's initial weights; *stage I only* = each seed after stage I; *shuffled labels* = "
@@ -211,6 +240,9 @@ def main(argv=None):
          "t-interval. Shares of trials unless a number is shown.", ""]
     for p in presets:
         L += claims_section(p, preset_evidence(evd, p))
+        fig = claims_figure(preset_evidence(evd, p), f"{p} preset: per-seed figures of every claim, trained and nulls "
+                            "(red: mean)", out / f"claims_{p}.png")
+        L += [f"![claims, {p}]({fig})", ""]
     L += [f"Shipped seed (the per-preset reports' single-seed figures, `best.pt`): {evd['shipped_seed_criterion']}.", ""]
     L += evidence_sections(evd) + stage_one_section(evd) + sensitivity_section(evd)
     L += ["## Accuracy and convergence (trained networks)", "",
