@@ -77,17 +77,23 @@ def test_features_of_placed_tools(graph_nodes, name, x, y, yaw):
 def test_tracker_centres_the_tool(graph_nodes):
     commands_before = len(graph_nodes.head_commands)
     graph_nodes.place('SAW -0.27 0.12 1.2')
-    placed_at = time.monotonic()
+    # Until the detector has worked through the frames taken before the placement, its targets
+    # are the previous tool's, which the tracker had centred already: counting those as the
+    # saw's was this test's flake (centred at once, and no gaze shift heard yet). So only
+    # targets after the detector reports the saw, and after the last gaze shift, count.
+    assert wait_for_features(graph_nodes, tool_features(load_lexicon().tool('SAW'))), graph_nodes.logs()
+    seen_at = time.monotonic()
 
     def centred():
-        recent = [m for t, m in list(graph_nodes.targets) if t > placed_at + 0.3]
+        shifts = list(graph_nodes.head_commands)
+        since = max(seen_at, shifts[-1][0] if shifts else 0.0) + 0.3
+        recent = [m for t, m in list(graph_nodes.targets) if t > since]
         return len(recent) >= 3 and all(
             math.hypot(m.point.x - 160, m.point.y - 120) <= 10 for m in recent[-3:])
-    assert wait_for(centred, 8.0), f'target not centred\n{graph_nodes.logs()}'
-    assert len(graph_nodes.head_commands) > commands_before
+    assert wait_for(centred, 10.0), f'target not centred\n{graph_nodes.logs()}'
+    assert len(graph_nodes.head_commands) > commands_before, 'the head did not move to the saw'
     command = graph_nodes.head_commands[-1][1]
     assert list(command.name) == ['neck_pitch', 'neck_yaw']
-    assert wait_for_features(graph_nodes, tool_features(load_lexicon().tool('SAW')))
 
 
 def test_no_tool_gives_empty_features(graph_nodes):
