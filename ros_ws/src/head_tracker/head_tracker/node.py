@@ -15,6 +15,7 @@ from icub_ros import qos
 from icub_ros.images import ImageConversionError, intrinsics_from_camera_info
 from icub_ros.node_main import main_for
 from icub_ros.params import declare
+from icub_ros.throttle import ThrottledWarnings
 from icub_ros.stamps import stamp_seconds
 from icub_sim.camera import CameraIntrinsics
 from icub_sim.robot import DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
@@ -26,7 +27,6 @@ from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, TablePlane
 from .control import HeadTracker, TargetError, TrackerParams
 from .gaze import PITCH, YAW, solve_gaze
 
-WARN_PERIOD_S = 5.0
 TICK_PERIOD_S = 0.05  # the tracker notices a lost target within this
 
 
@@ -55,7 +55,7 @@ class HeadTrackerNode(Node):
         self.plane = TablePlane(intrinsics.matrix(), self.plane_height)
         self.tracker = HeadTracker(self._solve, limits, self.params)
         self.joints = JointHistory(NECK_JOINTS + TORSO_JOINTS)
-        self._warned_at: dict[str, float] = {}
+        self._warn = ThrottledWarnings(self.get_logger()).warn
 
         self.command_pub = self.create_publisher(JointState, 'icub/head/command', qos.COMMAND)
         self.create_subscription(PointStamped, 'object_detector/target', self._on_target, qos.SENSOR_SUBSCRIBER)
@@ -119,11 +119,6 @@ class HeadTrackerNode(Node):
         if decision.note:
             self.get_logger().info(decision.note)
 
-    def _warn(self, key: str, text: str):
-        now = self._now()
-        if now - self._warned_at.get(key, -1e9) >= WARN_PERIOD_S:
-            self._warned_at[key] = now
-            self.get_logger().warning(text)
 
     def destroy_node(self):
         self.kinematics.close()

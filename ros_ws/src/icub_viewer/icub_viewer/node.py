@@ -21,6 +21,7 @@ from std_msgs.msg import String
 from icub_ros import params, paths, qos
 from icub_ros.images import ImageConversionError, image_to_rgb
 from icub_ros.stamps import stamp_seconds
+from icub_ros.throttle import ThrottledWarnings
 from icub_ros.node_main import StartupError, main_for
 from icub_sim.lexicon import load_lexicon
 
@@ -31,7 +32,6 @@ from .views import (ARM_JOINTS, HEAD_JOINTS, JointSampler, StatusLog, blob_outli
 
 CAMERA, SEGMENTED = b'\x00', b'\x01'  # first byte of a binary frame: which picture it is
 LOOPBACK = ('127.0.0.1', 'localhost', '::1')
-WARN_PERIOD_S = 5.0
 
 
 class ViewerNode(Node):
@@ -53,7 +53,7 @@ class ViewerNode(Node):
         self.joints = JointSampler(plot_rate, window_s)
         self.statuses = StatusLog()
         self.heard = Counter()  # messages per stream since the last rates report
-        self._warned_at: dict[str, float] = {}
+        self._warn = ThrottledWarnings(self.get_logger()).warn
 
         self.command_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
         self.object_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
@@ -166,12 +166,6 @@ class ViewerNode(Node):
         publisher.publish(String(data=request.text))
         self.get_logger().info(f'tab: {request.kind} {request.text!r}')
 
-    def _warn(self, key: str, text: str) -> None:
-        # Once per WARN_PERIOD_S per kind: a stream of bad messages must not flood the log.
-        now = self.get_clock().now().nanoseconds * 1e-9
-        if now - self._warned_at.get(key, -1e9) >= WARN_PERIOD_S:
-            self._warned_at[key] = now
-            self.get_logger().warning(text)
 
     def destroy_node(self):
         self.server.stop()

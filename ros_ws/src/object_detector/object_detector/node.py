@@ -18,6 +18,7 @@ from icub_ros import paths, qos
 from icub_ros.images import ImageConversionError, image_msg, image_to_rgb, intrinsics_from_camera_info
 from icub_ros.node_main import StartupError, main_for
 from icub_ros.params import declare
+from icub_ros.throttle import ThrottledWarnings
 from icub_ros.stamps import stamp_seconds
 from icub_sim.camera import CameraIntrinsics
 from icub_sim.lexicon import LexiconError, load_lexicon
@@ -31,7 +32,6 @@ from .detector import DetectorParams, ObjectDetector, Status, segmented_image
 from .segmentation import SegmentationParams
 from .shape_model import ShapeModel, ShapeModelError
 
-WARN_PERIOD_S = 5.0
 
 
 class ObjectDetectorNode(Node):
@@ -68,7 +68,7 @@ class ObjectDetectorNode(Node):
         self.kinematics = EyeKinematics.load(robot_model)
         self.joints = JointHistory(NECK_JOINTS + TORSO_JOINTS)
         self._last_status = None
-        self._warned_at: dict[str, float] = {}
+        self._warn = ThrottledWarnings(self.get_logger()).warn
 
         self.features_pub = self.create_publisher(Float32MultiArray, 'object_detector/features', qos.LATEST)
         self.status_pub = self.create_publisher(String, 'object_detector/status', qos.LATEST)
@@ -151,12 +151,6 @@ class ObjectDetectorNode(Node):
         else:
             self.get_logger().info(f'{detection.status.value}: {detection.reason}')
 
-    def _warn(self, key: str, text: str):
-        # Once per WARN_PERIOD_S per kind: a stream of bad frames must not flood the log.
-        now = self.get_clock().now().nanoseconds * 1e-9
-        if now - self._warned_at.get(key, -1e9) >= WARN_PERIOD_S:
-            self._warned_at[key] = now
-            self.get_logger().warning(text)
 
     def destroy_node(self):
         self.kinematics.close()
