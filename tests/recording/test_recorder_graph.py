@@ -9,12 +9,12 @@ import time
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
+from rosgraph import ROOT, NodeProcess, wait_for
 from sensor_msgs.msg import Image, JointState
 
 from icub_recorder.episode_reader import Episode
 from icub_ros.images import image_msg
 from icub_ros.qos import SENSOR_PUBLISHER
-from rosgraph import ROOT, NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph
 VENV_BIN = ROOT / '.venv' / 'bin'

@@ -3,7 +3,6 @@
 import array
 import struct
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,16 +12,16 @@ from mcap_ros2._dynamic import serialize_dynamic
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_types_from_msg
+from rosgraph import ROOT
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float32MultiArray, String
 
-from icub_recorder.episode_reader import Episode, EpisodeError
+from icub_recorder.episode_reader import Episode
 from icub_recorder.episode_writer import EpisodeWriter, RecordingError
 from icub_recorder.outcome import OutcomeTracker
 from icub_recorder.schedule import ReplayTiming, parse_offered_qos, pass_length_ns
 from icub_recorder.schemas import SchemaError, message_class, ros2msg_schema
 from icub_recorder.topics import GRAPH_TOPICS, OfferedQos, qos_metadata, subscription_qos
-from rosgraph import ROOT
 
 VENV_BIN = ROOT / '.venv' / 'bin'
 

@@ -17,8 +17,10 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from rosbags.highlevel import AnyReader
 from geometry_msgs.msg import PointStamped
+from livegraph import LiveGraph, default_checkpoint
+from rosbags.highlevel import AnyReader
+from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32MultiArray
 
@@ -27,8 +29,6 @@ from icub_recorder.analysis import recorded_command
 from icub_recorder.episode_reader import Episode
 from icub_recorder.topics import CAMERA_TOPICS
 from icub_sim.robot import ARM_JOINTS
-from livegraph import LiveGraph, default_checkpoint
-from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph
 DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')

@@ -2,10 +2,11 @@
 use_sim_time, and the network's step period counts simulated seconds, so the graph does the
 same thing when physics runs at half real time as at full speed."""
 import json
-import time
 
 import numpy as np
 import pytest
+from livegraph import LiveGraph, default_checkpoint
+from rosgraph import ROOT, wait_for
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
@@ -13,8 +14,6 @@ from grounding_lab import dtw
 from grounding_lab.data import load_dataset
 from icub_bridge.simulation import BridgeConfig, BridgeCore
 from icub_sim.world import TIME_STEP
-from livegraph import LiveGraph, default_checkpoint
-from rosgraph import ROOT, wait_for
 
 DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')
 COMMAND, TOOL = 'USE KNIFE', 'KNIFE'

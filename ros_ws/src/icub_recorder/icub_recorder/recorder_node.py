@@ -14,7 +14,6 @@ last chunk (docs/recording.md).
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 import time
@@ -209,8 +208,8 @@ def run(args) -> int:
                 self._on_status(data)
 
         def _on_status(self, data):
-            from std_msgs.msg import String
             from rclpy.serialization import deserialize_message
+            from std_msgs.msg import String
             outcome = self.tracker.feed(deserialize_message(data, String).data)
             if outcome is not None:
                 self.get_logger().info(f'{outcome.command!r}: {outcome.state}')
