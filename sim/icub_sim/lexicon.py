@@ -1,7 +1,11 @@
 """The lexicon: actions, tools and their properties, read from one JSON data file.
 
-Adding a word or a tool means editing `data/lexicon.json`, not Python. Every check here
-names the entry it rejects, so a typo in the file is found at load time.
+Adding a word or a tool means editing `data/lexicon.json` (or another lexicon file), not
+Python (docs/lexicon.md). Every check here names the entry it rejects, so a typo in the file
+is found at load time. Beyond the fields' syntax a lexicon must keep these rules (`RULES`);
+the first one broken is the error, naming the rule, and nothing is written. A target the
+right hand cannot reach is the fifth rule; it needs the inverse kinematics, so the dataset
+maker checks it (icub_sim.dataset, before recording or writing anything).
 """
 from __future__ import annotations
 
@@ -15,8 +19,29 @@ SIZES = ('small', 'big')
 LEXICON_ENV = 'ICUB_LEXICON'
 
 
+RULES = {
+    'tool_without_action': 'a tool without an action: every tool must afford at least one action',
+    'abstract_without_grounding': 'an abstract word without a grounding: every abstract word must be '
+                                  'the abstract word of at least one action',
+    'duplicate_word': 'duplicate words: every action, abstract and object word is one word only once',
+    'same_looking_tools': 'tools that look the same: two tools with one size, colour and shape cannot be '
+                          'told apart by the feature input',
+    'unreachable_target': 'an unreachable target: the right hand must reach every action\'s target',
+    'too_many_shapes': 'more shapes than the feature encoding holds',
+}
+
+
 class LexiconError(ValueError):
-    """The lexicon file is missing, unreadable or has an invalid entry."""
+    """The lexicon file is missing, unreadable or has an invalid entry. `rule`: the key of
+    the RULES entry broken, or None for a syntax error."""
+
+    def __init__(self, message, rule=None):
+        super().__init__(message)
+        self.rule = rule
+
+
+def rule_error(source: str, rule: str, detail: str) -> LexiconError:
+    return LexiconError(f'{source}: breaks the rule "{RULES[rule]}": {detail}', rule)
 
 
 @dataclass(frozen=True)
@@ -88,11 +113,19 @@ class Lexicon:
         raise KeyError(f'unknown action {name!r}; known actions: {", ".join(a.name for a in self.actions)}')
 
     def action_for_tool(self, tool_name: str) -> Action:
-        """The basic action that the tool affords (CHOP for KNIFE)."""
-        for action in self.actions:
-            if action.tool == tool_name.upper():
-                return action
-        raise KeyError(f'no action uses tool {tool_name!r}')
+        """The first basic action that the tool affords (CHOP for KNIFE)."""
+        return self.actions_for_tool(tool_name)[0]
+
+    def actions_for_tool(self, tool_name: str) -> tuple[Action, ...]:
+        """Every basic action the tool affords, in file order (a many-to-many lexicon has several)."""
+        found = tuple(a for a in self.actions if a.tool == tool_name.upper())
+        if not found:
+            raise KeyError(f'no action uses tool {tool_name!r}')
+        return found
+
+    def grounding(self, abstract_word: str) -> tuple[Action, ...]:
+        """The basic actions an abstract word stands for (USE: the iterative ones)."""
+        return tuple(a for a in self.actions if a.abstract == abstract_word.upper())
 
 
 def lexicon_digest(raw: dict) -> str:
@@ -132,13 +165,38 @@ def parse_lexicon(raw: dict, source: str = '<lexicon>') -> Lexicon:
     except KeyError as err:
         raise LexiconError(f'{source}: missing field {err}') from None
     _check_unique(shapes, 'shape', source)
-    _check_unique([t.name for t in tools], 'tool', source)
-    _check_unique([a.name for a in actions] + list(abstract_words), 'action word', source)
+    _check_unique([a.name for a in actions] + list(abstract_words) + [t.name for t in tools], 'word', source,
+                  rule='duplicate_word')
     tool_names = {t.name for t in tools}
     for action in actions:
         if action.tool not in tool_names:
             raise LexiconError(f'{source}: action {action.name} uses unknown tool {action.tool!r}')
+    check_rules(tools, actions, abstract_words, shapes, source)
     return Lexicon(home, orientation, abstract_words, shapes, actions, tools, raw)
+
+
+def check_rules(tools, actions, abstract_words, shapes, source: str) -> None:
+    """The rules a syntactically valid lexicon must keep (RULES), in a fixed order."""
+    from .features import SHAPE_SLICE      # features imports this module: import it late
+    capacity = SHAPE_SLICE.stop - SHAPE_SLICE.start
+    if len(shapes) > capacity:
+        raise rule_error(source, 'too_many_shapes', f'{len(shapes)} shapes, the feature encoding has {capacity}')
+    used_tools = {a.tool for a in actions}
+    for tool in tools:
+        if tool.name not in used_tools:
+            raise rule_error(source, 'tool_without_action', f'tool {tool.name} is the tool of no action')
+    grounded = {a.abstract for a in actions}
+    for word in abstract_words:
+        if word not in grounded:
+            raise rule_error(source, 'abstract_without_grounding', f'abstract word {word} is the abstract word '
+                             'of no action')
+    looks = {}
+    for tool in tools:
+        look = (tool.size, tool.colour, tool.shape)
+        if look in looks:
+            raise rule_error(source, 'same_looking_tools', f'tools {looks[look]} and {tool.name} are both '
+                             f'{" ".join(look)}')
+        looks[look] = tool.name
 
 
 def _parse_tool(entry: dict, shapes: tuple[str, ...], colours: dict, source: str) -> Tool:
@@ -203,9 +261,11 @@ def _positive(values, length: int, where: str) -> tuple[float, ...]:
     return vector
 
 
-def _check_unique(names, kind: str, source: str) -> None:
+def _check_unique(names, kind: str, source: str, rule: str | None = None) -> None:
     seen = set()
     for name in names:
         if name in seen:
+            if rule:
+                raise rule_error(source, rule, f'{kind} {name!r} appears twice')
             raise LexiconError(f'{source}: duplicate {kind} {name!r}')
         seen.add(name)

@@ -2,28 +2,100 @@
 
 Torch-free, so the live node can use it; patterns.py turns sequences into training tensors.
 
-Layouts (fixed by the paper, Sect. 4.2.1):
-  input  = action word 14 | joints 7 | object word 12 | features 16 | state 7  (+ bias)
-  output = action word 14 | object word 12 | joints 7 | features 16
+The layout (paper Sect. 4.2.1) is derived from the dataset's words, never written down:
+  input  = action words A | joints J | object words O | features F | state J  (+ bias)
+  output = action words A | object words O | joints J | features F
+with A = the lexicon's actions + abstract words, O = its tools, F = the feature encoding's
+width (icub_sim.features) and J = the arm joints recorded (the paper's 14, 7, 12, 16, 7).
+`Layout.of(dataset)` is the one place these widths and slices are computed.
 """
+import functools
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from icub_sim.normalisation import NormalisationRange
 
-N_ACTION, N_JOINT, N_OBJECT, N_FEATURE = 14, 7, 12, 16
-IN_ACTION = slice(0, 14)
-IN_JOINTS = slice(14, 21)
-IN_OBJECT = slice(21, 33)
-IN_FEATURES = slice(33, 49)
-IN_STATE = slice(49, 56)
-N_IN = 56                      # the bias is one more input row, always 1
-OUT_SLICES = {"action": slice(0, 14), "object": slice(14, 26),
-              "joints": slice(26, 33), "features": slice(33, 49)}
-OUT_JOINTS = OUT_SLICES["joints"]
-N_OUT = 49
-STEPS = 12
+STEPS = 12                     # network time steps per sequence (the dataset contract's `steps`)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Widths and slices of the Jordan net's input and output for one lexicon."""
+    action_words: tuple
+    object_words: tuple
+    n_feature: int
+    n_joint: int
+
+    @classmethod
+    def of(cls, dataset):
+        """The layout of a dataset (or a checkpoint/export holding the same fields)."""
+        features = dataset["features"]
+        n_feature = len(next(iter(features.values()))) if features else 0
+        return cls(tuple(dataset["action_words"]), tuple(dataset["object_words"]), n_feature,
+                   len(dataset["joint_names"]) if "joint_names" in dataset else len(dataset["normalisation"]["lower"]))
+
+    @classmethod
+    def of_lexicon(cls, lexicon, n_joint):
+        """The layout a dataset made from this icub_sim Lexicon will have."""
+        from icub_sim.features import FEATURE_COUNT
+        return cls(tuple(lexicon.action_words), tuple(lexicon.object_words), FEATURE_COUNT, n_joint)
+
+    @property
+    def n_action(self):
+        return len(self.action_words)
+
+    @property
+    def n_object(self):
+        return len(self.object_words)
+
+    def _cuts(self, widths):
+        ends = np.cumsum(widths)
+        return [slice(int(e - w), int(e)) for e, w in zip(ends, widths)]
+
+    @property
+    def inputs(self):
+        """Input group -> slice, in the input's order."""
+        names = ("action", "joints", "object", "features", "state")
+        return dict(zip(names, self._cuts((self.n_action, self.n_joint, self.n_object, self.n_feature,
+                                           self.n_joint))))
+
+    @property
+    def outputs(self):
+        """Output group -> slice, in the output's order (config.OUTPUT_GROUPS)."""
+        names = ("action", "object", "joints", "features")
+        return dict(zip(names, self._cuts((self.n_action, self.n_object, self.n_joint, self.n_feature))))
+
+    in_action = property(lambda self: self.inputs["action"])
+    in_joints = property(lambda self: self.inputs["joints"])
+    in_object = property(lambda self: self.inputs["object"])
+    in_features = property(lambda self: self.inputs["features"])
+    in_state = property(lambda self: self.inputs["state"])
+    out_joints = property(lambda self: self.outputs["joints"])
+    n_in = property(lambda self: self.in_state.stop)           # the bias is one more input row, always 1
+    n_out = property(lambda self: self.outputs["features"].stop)
+
+    def check_weights(self, w_in_shape, w_out_shape):
+        """ValueError unless (.., n_in + 1, H) and (.., H + 1, n_out) fit this layout."""
+        if w_in_shape[-2] != self.n_in + 1 or w_out_shape[-1] != self.n_out or w_out_shape[-2] != w_in_shape[-1] + 1:
+            raise ValueError(f"weight shapes {tuple(w_in_shape)}, {tuple(w_out_shape)} do not fit the "
+                             f"{self.n_in}-input, {self.n_out}-output Jordan net of this lexicon")
+
+
+@functools.lru_cache(maxsize=1)
+def default_layout():
+    """The layout of the default lexicon (data/lexicon.json or $ICUB_LEXICON): for code and
+    tests that build a network without a dataset at hand."""
+    from icub_sim.lexicon import load_lexicon
+    from icub_sim.robot import ARM_JOINTS
+    return Layout.of_lexicon(load_lexicon(), len(ARM_JOINTS))
+
+
+_DEFAULT_NAMES = {"N_ACTION": "n_action", "N_OBJECT": "n_object", "N_FEATURE": "n_feature", "N_JOINT": "n_joint",
+                  "IN_ACTION": "in_action", "IN_JOINTS": "in_joints", "IN_OBJECT": "in_object",
+                  "IN_FEATURES": "in_features", "IN_STATE": "in_state", "N_IN": "n_in", "N_OUT": "n_out",
+                  "OUT_SLICES": "outputs", "OUT_JOINTS": "out_joints"}
 
 
 class DatasetError(ValueError):
@@ -47,15 +119,31 @@ def load_dataset(path):
             raise DatasetError(f"{path}: missing field {key!r}")
     if d.get("steps") != STEPS:
         raise DatasetError(f"{path}: steps = {d.get('steps')!r}, the network is sized for {STEPS}")
-    if len(d["action_words"]) != N_ACTION or len(d["object_words"]) != N_OBJECT:
-        raise DatasetError(f"{path}: need {N_ACTION} action words and {N_OBJECT} object words")
+    check_words(d, path)
+    n_joint = Layout.of(d).n_joint
     for i, s in enumerate(d["sequences"]):
         q = np.asarray(s.get("joints_rad"), dtype=float)
-        if q.shape != (STEPS + 1, N_JOINT):
-            raise DatasetError(f"{path}: sequence {i} joints_rad has shape {q.shape}, expected (13, 7)")
+        if q.shape != (STEPS + 1, n_joint):
+            raise DatasetError(f"{path}: sequence {i} joints_rad has shape {q.shape}, expected {(STEPS + 1, n_joint)}")
         if s.get("stage") not in (1, 2, 3):
             raise DatasetError(f"{path}: sequence {i} has stage {s.get('stage')!r}")
     return d
+
+
+def check_words(d, path):
+    """The word lists must be the lexicon's (docs/dataset.md): actions then abstract words, tools."""
+    lex = d["lexicon"]
+    try:
+        actions = [a["name"] for a in lex["actions"]] + list(lex["abstract_words"])
+        tools = [t["name"] for t in lex["tools"]]
+    except (KeyError, TypeError) as e:
+        raise DatasetError(f"{path}: its lexicon lacks {e}") from e
+    if list(d["action_words"]) != actions or list(d["object_words"]) != tools:
+        raise DatasetError(f"{path}: action_words/object_words are not its lexicon's actions + abstract words "
+                           f"({len(actions)}) and tools ({len(tools)})")
+    widths = {len(v) for v in d["features"].values()}
+    if set(d["features"]) != set(tools) or len(widths) != 1:
+        raise DatasetError(f"{path}: 'features' needs one vector of one width per tool")
 
 
 def normalisation_limits(dataset, config):
@@ -92,13 +180,14 @@ def one_hot(words, word):
     return v
 
 
-def input_vector(dataset, action_word, object_word, tool):
+def input_vector(dataset, action_word, object_word, tool, layout=None):
     """The static part of the input (words + features, bias = 1; joints and state are 0)."""
-    x = np.zeros(N_IN + 1)
-    x[IN_ACTION] = one_hot(dataset["action_words"], action_word)
-    x[IN_OBJECT] = one_hot(dataset["object_words"], object_word)
-    x[IN_FEATURES] = dataset["features"][tool]
-    x[N_IN] = 1.0
+    layout = layout or Layout.of(dataset)
+    x = np.zeros(layout.n_in + 1)
+    x[layout.in_action] = one_hot(dataset["action_words"], action_word)
+    x[layout.in_object] = one_hot(dataset["object_words"], object_word)
+    x[layout.in_features] = dataset["features"][tool]
+    x[layout.n_in] = 1.0
     return x
 
 
@@ -127,4 +216,8 @@ def __getattr__(name):
     if name in ("Patterns", "build_patterns"):
         from . import patterns
         return getattr(patterns, name)
+    # The old module-level sizes, now the default lexicon's layout (code that has a dataset
+    # uses Layout.of(dataset)).
+    if name in _DEFAULT_NAMES:
+        return getattr(default_layout(), _DEFAULT_NAMES[name])
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

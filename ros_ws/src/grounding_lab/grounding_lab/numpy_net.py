@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import N_IN, N_OUT
+from .data import Layout
 
 FORMAT = "grounding-net-weights"
 VERSION = 1
@@ -29,18 +29,18 @@ def logistic(x):
 
 
 def step(w_in, w_out, x):
-    """x (..., 56) -> (outputs (..., 49), hidden (..., H)): logistic units, bias rows last.
+    """x (..., n_in) -> (outputs (..., n_out), hidden (..., H)): logistic units, bias rows last.
     The same sum as model.forward."""
-    hidden = logistic(x @ w_in[:N_IN] + w_in[N_IN])
+    hidden = logistic(x @ w_in[:-1] + w_in[-1])
     return logistic(hidden @ w_out[:-1] + w_out[-1]), hidden
 
 
 @dataclass(frozen=True)
 class ExportedNet:
     """One seed's weights and what the live node needs to use them."""
-    w_in: np.ndarray            # (57, H) input + bias -> hidden
-    w_out: np.ndarray           # (H + 1, 49) hidden + bias -> outputs
-    lower: np.ndarray           # (7,) Eq. 4/5 limits, radians
+    w_in: np.ndarray            # (n_in + 1, H) input + bias -> hidden
+    w_out: np.ndarray           # (H + 1, n_out) hidden + bias -> outputs
+    lower: np.ndarray           # (J,) Eq. 4/5 limits, radians
     upper: np.ndarray
     action_words: tuple
     object_words: tuple
@@ -51,6 +51,13 @@ class ExportedNet:
     def step(self, x):
         return step(self.w_in, self.w_out, x)
 
+    @property
+    def layout(self) -> Layout:
+        """The layout of the lexicon it was trained on: its words, its joints, and the feature
+        width that the input rows leave (the export stores no separate number for it)."""
+        J, A, O = len(self.lower), len(self.action_words), len(self.object_words)
+        return Layout(self.action_words, self.object_words, self.w_in.shape[0] - 1 - A - O - 2 * J, J)
+
 
 def weights_path(checkpoint_path) -> Path:
     """Where the exported weights of a checkpoint lie: same name, .npz."""
@@ -58,7 +65,7 @@ def weights_path(checkpoint_path) -> Path:
 
 
 def save(path, w_in, w_out, seeds, best_seed, stage, lower, upper, action_words, object_words, lexicon_sha256):
-    """Every seed's weights after one stage: w_in (S, 57, H), w_out (S, H+1, 49)."""
+    """Every seed's weights after one stage: w_in (S, n_in+1, H), w_out (S, H+1, n_out)."""
     np.savez(path, format=FORMAT, version=VERSION, w_in=w_in, w_out=w_out, seeds=np.asarray(seeds, int),
              best_seed=int(best_seed), stage=int(stage), lower=lower, upper=upper,
              action_words=np.array(action_words), object_words=np.array(object_words),
@@ -94,10 +101,11 @@ def load(path, seed="best", lexicon_sha256=None) -> ExportedNet:
                               int(f["stage"]))
     except (OSError, ValueError, KeyError, IndexError, zipfile.BadZipFile) as e:
         raise CheckpointError(f"{npz} is corrupt or not an exported-weights file: {type(e).__name__}: {e}") from e
-    H = net.w_in.shape[1]
-    if net.w_in.shape != (N_IN + 1, H) or net.w_out.shape != (H + 1, N_OUT):
-        raise CheckpointError(f"{npz}: weight shapes {net.w_in.shape}, {net.w_out.shape} do not fit the "
-                              f"{N_IN}-input, {N_OUT}-output Jordan net")
+    lay = net.layout
+    if lay.n_feature <= 0 or net.w_out.shape != (net.w_in.shape[1] + 1, lay.n_out):
+        raise CheckpointError(f"{npz}: weight shapes {net.w_in.shape}, {net.w_out.shape} do not fit a Jordan net "
+                              f"of its {lay.n_action} action words, {lay.n_object} object words and "
+                              f"{lay.n_joint} joints")
     if lexicon_sha256 is not None and net.lexicon_sha256 != lexicon_sha256:
         raise CheckpointError(f"checkpoint {path} was trained on another lexicon (sha256 "
                               f"{net.lexicon_sha256[:12]}... != {lexicon_sha256[:12]}...); retrain it on this "

@@ -7,7 +7,7 @@ mistake in either formula shows as a mismatch in tests/grounding_lab/test_bptt.p
 import torch
 
 from . import model
-from .data import OUT_JOINTS, STEPS
+from .data import STEPS, default_layout
 from .model import JordanNet
 from .seed import init_weights
 
@@ -15,11 +15,13 @@ from .seed import init_weights
 def sequence_loss(net, patterns, config):
     """(weighted loss E used for the gradient, MSE over trained outputs, motor MSE)."""
     N = patterns.static.shape[0]
-    weight = torch.ones(49, dtype=net.w_in.dtype)
+    layout = patterns.layout or default_layout()
+    OUT_JOINTS = layout.out_joints
+    weight = torch.ones(layout.n_out, dtype=net.w_in.dtype)
     weight[OUT_JOINTS] = config.motor_loss_weight
     y, _ = model.rollout(net.w_in[None], net.w_out[None], patterns.static, patterns.joints,
-                         config.closed_loop_training, classic=config.classic_jordan)
-    target = patterns.targets.expand(STEPS, N, 49).clone()
+                         config.closed_loop_training, classic=config.classic_jordan, layout=layout)
+    target = patterns.targets.expand(STEPS, N, layout.n_out).clone()
     target[..., OUT_JOINTS] = patterns.joints[:, 1:STEPS + 1].transpose(0, 1)
     sq = (y[:, 0] - target) ** 2 * patterns.mask
     loss = 0.5 * (sq * weight).sum() / N
@@ -36,8 +38,9 @@ def optimiser(params, config):
 
 def train_one_seed(seed, patterns, config, max_epochs):
     """Same algorithm as trainer.train_stage for a single seed (no proprioceptive noise)."""
-    w_in, w_out = init_weights([seed], config.hidden, config.init_range, torch.float64)
-    net = JordanNet(w_in[0], w_out[0])
+    layout = patterns.layout or default_layout()
+    w_in, w_out = init_weights([seed], config.hidden, config.init_range, torch.float64, layout.n_in, layout.n_out)
+    net = JordanNet(w_in[0], w_out[0], layout)
     opt = optimiser(net.parameters(), config)
     for epoch in range(max_epochs + 1):
         loss, mse_all, mse_motor = sequence_loss(net, patterns, config)

@@ -7,7 +7,7 @@ import numpy as np
 import torch
 
 from . import bptt, dtw
-from .data import OUT_JOINTS, denormalise
+from .data import denormalise
 
 
 def reference_targets(dataset):
@@ -22,14 +22,17 @@ def reference_targets(dataset):
 
 def run(w_in, w_out, patterns, closed_loop):
     with torch.no_grad():
-        return bptt.forward(w_in, w_out, patterns.static.to(w_in.dtype), patterns.joints.to(w_in.dtype), closed_loop)
+        return bptt.forward(w_in, w_out, patterns.static.to(w_in.dtype), patterns.joints.to(w_in.dtype), closed_loop,
+                            layout=patterns.layout)
 
 
 def produced_rad(rollout, patterns, lower, upper):
-    """(S, N, 13, 7) rad: the recorded start row, then the 12 motor outputs de-normalised (Eq. 5)."""
+    """(S, N, 13, J) rad: the recorded start row, then the 12 motor outputs de-normalised (Eq. 5)."""
     S, N = rollout.hidden.shape[1], rollout.hidden.shape[2]
-    motor = rollout.outputs.view(S, -1, N, 49)[..., OUT_JOINTS].transpose(1, 2).double().numpy()  # (S, N, T, 7)
-    start = np.broadcast_to(patterns.joints[:, 0].numpy()[None, :, None], (motor.shape[0], motor.shape[1], 1, 7))
+    layout = rollout.layout
+    motor = rollout.outputs.view(S, -1, N, layout.n_out)[..., layout.out_joints].transpose(1, 2).double().numpy()
+    start = np.broadcast_to(patterns.joints[:, 0].numpy()[None, :, None],
+                            (motor.shape[0], motor.shape[1], 1, layout.n_joint))
     return denormalise(np.concatenate([start, motor], axis=2), lower, upper)
 
 

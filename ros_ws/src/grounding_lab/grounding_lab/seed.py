@@ -11,9 +11,13 @@ def generator(seed):
     return torch.Generator().manual_seed(int(seed))
 
 
-def init_weights(seeds, hidden, init_range, dtype, n_in=56, n_out=49):
+def init_weights(seeds, hidden, init_range, dtype, n_in=None, n_out=None):
     """W_in (S, n_in+1, H), W_out (S, H+1, n_out) ~ U[-r, r]; seed k draws the same numbers
-    whether it is trained alone or among others."""
+    whether it is trained alone or among others. n_in, n_out: the lexicon's (data.Layout;
+    default: the default lexicon's)."""
+    if n_in is None or n_out is None:
+        from .data import default_layout
+        n_in, n_out = default_layout().n_in, default_layout().n_out
     w_in, w_out = [], []
     for s in seeds:
         g = generator(s)

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from . import bptt, fused
-from .data import OUT_JOINTS, STEPS, stage_sequences
+from .data import STEPS, Layout, stage_sequences
 from .patterns import build_patterns
 from .seed import generator, init_weights
 
@@ -133,7 +133,8 @@ def _train_fused(w_in, w_out, groups, group_of, config, progress, max_epochs, cu
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     cat = lambda name: torch.cat([getattr(p, name).to(dtype) for p in groups]).numpy()
     batch = fused.Batch(w_in.numpy(), w_out.numpy(), cat("static"), cat("joints"), cat("targets"), cat("mask"),
-                        starts[group_of], np.asarray(counts)[group_of], config, max_epochs=max_epochs,
+                        starts[group_of], np.asarray(counts)[group_of], config, layout=groups[0].layout,
+                        max_epochs=max_epochs,
                         curve_every=curve_every, **hyper)
     chunk = 50 if progress is not None else max_epochs + 1
     while not batch.done:
@@ -152,6 +153,7 @@ def _train_torch(w_in, w_out, patterns, config, noise_gen, progress, max_epochs,
     w_in, w_out = w_in.to(device, copy=True), w_out.to(device, copy=True)
     static, joints = patterns.static.to(device, dtype), patterns.joints.to(device, dtype)
     S, N = w_in.shape[0], static.shape[0]
+    layout = patterns.layout
     col = lambda a: torch.as_tensor(a, dtype=dtype, device=device)[:, None, None]
     lr, momentum = col(hyper["learning_rate"]), col(hyper["momentum"])
     mse_threshold = torch.as_tensor(hyper["mse_threshold"], dtype=dtype, device=device)
@@ -168,10 +170,10 @@ def _train_torch(w_in, w_out, patterns, config, noise_gen, progress, max_epochs,
     for epoch in range(max_epochs + 1):
         noise = None
         if config.proprio_noise > 0:
-            noise = (torch.randn(STEPS, S, N, 7, generator=noise_gen, dtype=dtype) * config.proprio_noise).to(device)
-        rollout = bptt.forward(w_in, w_out, static, joints, config.closed_loop_training, noise)
+            noise = (torch.randn(STEPS, S, N, layout.n_joint, generator=noise_gen, dtype=dtype) * config.proprio_noise).to(device)
+        rollout = bptt.forward(w_in, w_out, static, joints, config.closed_loop_training, noise, layout)
         diff = bptt.output_error(rollout, targets, mask)
-        _, mse_all, mse_motor = bptt.errors(diff, mask)
+        _, mse_all, mse_motor = bptt.errors(diff, mask, layout)
         if mse_start is None:
             mse_start = mse_all.cpu().numpy().copy()
         if epoch % curve_every == 0:
@@ -184,7 +186,7 @@ def _train_torch(w_in, w_out, patterns, config, noise_gen, progress, max_epochs,
         if epoch == max_epochs or not active.any():
             break
         if config.motor_loss_weight != 1.0:
-            diff[..., OUT_JOINTS] *= config.motor_loss_weight
+            diff[..., layout.out_joints] *= config.motor_loss_weight
         g_in, g_out = bptt.backward(w_in, w_out, static, rollout, diff, classic=config.classic_jordan)
         keep = active.to(dtype)[:, None, None]      # frozen networks stop moving
         if config.optimizer == "momentum":
@@ -226,7 +228,8 @@ def train_all_stages(dataset, config, lower, upper, progress=None, max_epochs=No
     torch.set_num_threads(config.num_threads)
     torch.set_flush_denormal(True)   # saturated logistic units make denormals, 100x slower
     dtype = getattr(torch, config.dtype)
-    w_in, w_out = init_weights(seed_list(config), config.hidden, config.init_range, dtype)
+    layout = Layout.of(dataset)
+    w_in, w_out = init_weights(seed_list(config), config.hidden, config.init_range, dtype, layout.n_in, layout.n_out)
     noise_gen = generator(10_000_019 + config.first_seed)
     results = []
     for stage, stages in enumerate(config.stage_sets, start=1):
