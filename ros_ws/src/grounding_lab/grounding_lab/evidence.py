@@ -28,8 +28,8 @@ from .train import SHIPPED_SEED_CRITERION, train_run
 SHUFFLE_SEED = 20170101          # the derangements of the shuffled-label null: seed + group
 SHUFFLE_GROUPS = 5               # seed k hears the words of derangement k % 5
 GRID_LEARNING_RATES = (0.01, 0.05, 0.2)
-GRID_MOMENTA = (0.0, 0.5, 0.9)
-GRID_SEEDS = 10                  # per grid point (the preset point itself: 25, in the presets part)
+GRID_MOMENTA = (0.5, 0.9)
+GRID_SEEDS = 5                   # per grid point (the preset point itself: 25, in the presets part)
 QUICK = {"seeds": 3, "max_epochs": 300}
 
 
