@@ -19,7 +19,7 @@ NULL_NAMES = {"untrained": "untrained", "stage_I_only": "stage I only", "shuffle
 
 
 def fmt(x, unit):
-    return pct(x) if unit == "share" else f"{x:.3f}"
+    return pct(x) if unit == "share" else f"{x:.1f}" if unit == "count" else f"{x:.3f}"
 
 
 def fmt_ci(d, unit="share"):
@@ -114,7 +114,7 @@ def evidence_sections(evd):
     for name, pe in P.items():
         for label, k2, k3, unit in (("accuracy (II: 12 commands, III: 24)", "accuracy_after_II", "accuracy_after_III", "share"),
                                      ("accuracy, stage II commands", "accuracy_after_II", "accuracy_after_III_basic", "share"),
-                                     ("DTW to own target, rad (mean over commands)", "own_target_dtw_after_II",
+                                     ("DTW to own target, rad (mean over commands; lower is better)", "own_target_dtw_after_II",
                                       "own_target_dtw_after_III", "number")):
             t = pe["II_vs_III"][k3 if k3 != "own_target_dtw_after_III" else "dtw"]
             L.append(f"| {name} | {label} | {fmt_ci(pe['intervals']['trained'][k2], unit)} | "
@@ -126,7 +126,7 @@ def evidence_sections(evd):
         iv, ps = pe["intervals"]["trained"], pe["per_seed"]["trained"]
         n = len(ps["accuracy_after_II"])
         errs = ", ".join(f"{c['command']} -> {c['nearest']} {c['seeds']}/{n}" for c in pe["confusions"]["after_II"][:4]) or "none"
-        L.append(f"| {name} | {fmt_ci(iv['fig4_diagonal_iterative'], 'number')} | {fmt_ci(iv['fig4_diagonal_non_iterative'], 'number')} | "
+        L.append(f"| {name} | {fmt_ci(iv['fig4_diagonal_iterative'], 'count')} | {fmt_ci(iv['fig4_diagonal_non_iterative'], 'count')} | "
                  f"{int(sum(ps.get('fig4_PAINT_nearest_CUT', [0])))}/{n} | {int(sum(ps['fig4_paper_pattern']))}/{n} | "
                  f"{int(sum(ps['fig7_paper_pattern']))}/{n} | {errs} |")
     return L + [""]
