@@ -72,6 +72,12 @@ PY
   echo "$want" > "$stamp"
 fi
 
+# The fused C++ trainer (grounding_lab/fused.cpp) is compiled once per machine with g++ into
+# ~/.cache/grounding_lab; without it training falls back to the slower torch engine.
+if ! "$VENV/bin/python" -m grounding_lab.fused >/dev/null; then
+  echo "setup: the fused trainer could not be built (no g++?); training will use the torch engine" >&2
+fi
+
 colcon_stamp="$COLCON_VENV/.setup-stamp"
 colcon_want="colcon-common-extensions==0.3.0"
 if [[ -x "$COLCON_VENV/bin/colcon" && -f "$colcon_stamp" && "$(cat "$colcon_stamp")" == "$colcon_want" ]]; then
