@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from grounding_lab import dtw, numpy_net
-from grounding_lab.data import OUT_SLICES, STEPS, normalisation_range, one_hot
+from grounding_lab.data import STEPS, normalisation_range, one_hot
+from icub_sim.features import SIZE_INDEX
 from grounding_lab.numpy_net import CheckpointError  # noqa: F401  (the node reports it)
 from .verbal_command import VerbalCommand
 
@@ -38,7 +39,7 @@ class Execution:
 
     @property
     def grip(self) -> str:
-        return GRIP_FOR_SIZE[bool(self.features[0] >= 0.5)]
+        return GRIP_FOR_SIZE[bool(self.features[SIZE_INDEX] >= 0.5)]
 
 
 class LiveNetwork:
@@ -49,6 +50,7 @@ class LiveNetwork:
         self.action_words = tuple(action_words)
         self.object_words = tuple(object_words)
         self.references = {name: np.asarray(q, dtype=float) for name, q in references.items()}
+        self.outputs = net.layout.outputs     # the slices of its lexicon's layout (grounding_lab.data.Layout)
 
     @classmethod
     def from_files(cls, checkpoint_path, dataset: dict, seed='best') -> 'LiveNetwork':
@@ -71,10 +73,11 @@ class LiveNetwork:
     # --- stepping ------------------------------------------------------------------------
     @property
     def feature_count(self) -> int:
-        return OUT_SLICES['features'].stop - OUT_SLICES['features'].start
+        return self.net.layout.n_feature
 
     def start(self, command: VerbalCommand, features, text: str = '') -> Execution:
-        return Execution(command, np.asarray(features, dtype=float).copy(), text, state=np.full(7, 0.5))
+        return Execution(command, np.asarray(features, dtype=float).copy(), text,
+                         state=np.full(self.net.layout.n_joint, 0.5))
 
     def advance(self, execution: Execution, measured_rad) -> np.ndarray:
         """Record the measured joints, run one network step, return the next set-point (rad)."""
@@ -84,7 +87,7 @@ class LiveNetwork:
             one_hot(self.object_words, execution.command.object_word), execution.features,
             execution.state])
         outputs, _hidden = self.net.step(inputs)
-        motor = outputs[OUT_SLICES['joints']]
+        motor = outputs[self.outputs['joints']]
         execution.state = motor.copy()
         execution.outputs.append(outputs)
         execution.step += 1
@@ -99,8 +102,8 @@ class LiveNetwork:
         distances = {name: dtw.distance(executed, q) for name, q in self.references.items()}
         nearest = min(distances, key=distances.get)
         mean_out = np.mean(execution.outputs, axis=0)
-        words_out = (self.action_words[int(np.argmax(mean_out[OUT_SLICES['action']]))],
-                     self.object_words[int(np.argmax(mean_out[OUT_SLICES['object']]))])
+        words_out = (self.action_words[int(np.argmax(mean_out[self.outputs['action']]))],
+                     self.object_words[int(np.argmax(mean_out[self.outputs['object']]))])
         return {
             'nearest_action': nearest,
             'dtw_to_nearest': round(distances[nearest], 4),
