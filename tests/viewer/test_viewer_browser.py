@@ -100,6 +100,7 @@ def test_the_tool_picker_places_a_tool_and_the_caption_names_what_is_seen(page, 
 
 
 def test_a_command_typed_in_the_box_executes_and_done_chop_appears(page, live):
+    live.place('KNIFE', FEATURES['KNIFE'])  # again, so this test stands alone
     distinct_before = stats(page)['distinctFrames']
     since = time.time()
     page.fill('#command-box', 'USE KNIFE')
