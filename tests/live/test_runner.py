@@ -308,3 +308,14 @@ def test_a_bad_command_after_a_placement_is_rejected_at_once(runner):
     runner.on_features(0.0, DATASET['features']['KNIFE'])
     runner.on_scene_change(0.1)
     assert statuses(runner.on_command(0.2, 'FLY KNIFE'), 'rejected')
+
+
+def test_a_stalled_runner_does_not_mistake_its_own_stall_for_a_silent_robot(runner):
+    started(runner)
+    run_for(runner, 0.0, 0.5)
+    step = runner.execution.step
+    # This process slept 1.5 s: the tick runs before the joint states queued meanwhile.
+    assert not statuses(runner.on_tick(2.0), 'aborted')
+    hear_robot(runner, 2.0, runner.execution.setpoints[-1])
+    effects = run_for(runner, 2.0, 0.5)
+    assert not statuses(effects, 'aborted') and runner.execution.step > step

@@ -29,9 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .live import Execution, LiveNetwork
-from .verbal_command import CommandError, parse_command
+from .verbal_command import VerbalCommandError, parse_command
 
 ECHO_LIMIT = 80  # characters of a command echoed back; the rest is counted, not repeated
+STALL_S = 0.2    # s between two ticks (called every 20 ms) that means the caller was stalled
 
 
 @dataclass(frozen=True)
@@ -159,6 +160,7 @@ class CommandRunner:
         self.dropped = 0            # commands not answered since the last `dropped` status
         self.dropped_total = 0
         self.dropped_reported_at = -math.inf
+        self.last_tick_at = -math.inf
 
     # --- inputs ------------------------------------------------------------------------
     def on_joint_state(self, now: float, names, positions, stamp_ns: int, sequence: int | None = None) -> list:
@@ -217,7 +219,7 @@ class CommandRunner:
         if self.execution is None and not self.scene.settled:
             try:
                 parse_command(text, self.live.action_words, self.live.object_words)
-            except CommandError as err:
+            except VerbalCommandError as err:
                 return [Status('rejected', echo(text), {'reason': str(err)})]
             self.pending = (now, text)  # answered by on_tick once the scene settles
             return []
@@ -228,12 +230,17 @@ class CommandRunner:
         went silent, answers a command that waited for the scene, steps when a step is due,
         finishes after the last one."""
         effects = self._report_dropped(now)
+        # A tick long after the last one means this process was stalled (a loaded machine):
+        # the joint states that came meanwhile wait in its queue, behind this tick, so it
+        # cannot judge the robot silent; the next tick, after them, can.
+        stalled = now - self.last_tick_at > STALL_S
+        self.last_tick_at = now
         if self.pending is not None:
             return effects + self._serve_pending(now)
         if self.execution is None:
             return effects
         silent = now - self.joints.at
-        if silent > self.config.joint_timeout:
+        if silent > self.config.joint_timeout and not stalled:
             return effects + self._abort(f'no joint states for {silent:.2f} s '
                                          f'(joint_timeout {self.config.joint_timeout:g} s)')
         if not self._step_due(now):
@@ -263,20 +270,20 @@ class CommandRunner:
 
     def _check_ready(self, now: float):
         if self.execution is not None:
-            raise CommandError(f'busy: executing "{self.execution.command.text}" (step '
+            raise VerbalCommandError(f'busy: executing "{self.execution.command.text}" (step '
                                f'{self.execution.step} of {self.execution.steps}); send it again when done')
         if self.features.value is None or now - self.features.at > self.config.feature_timeout:
-            raise CommandError('no tool in view: the object detector reports no features; '
+            raise VerbalCommandError('no tool in view: the object detector reports no features; '
                                'place a tool (scripts/place.sh KNIFE)')
         if self.joints.value is None or now - self.joints.at > self.config.joint_timeout:
-            raise CommandError('no joint states from the robot')
+            raise VerbalCommandError('no joint states from the robot')
         return self.features.value, self.joints.value
 
     def _start(self, now: float, text) -> list:
         try:
             command = parse_command(text, self.live.action_words, self.live.object_words)
             features, joints = self._check_ready(now)
-        except CommandError as err:
+        except VerbalCommandError as err:
             return [Status('rejected', echo(text), {'reason': str(err)})]
         self.execution = self.live.start(command, features, echo(text))
         accepted = Status('accepted', self.execution.text, {
