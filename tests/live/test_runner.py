@@ -67,7 +67,9 @@ def test_a_command_runs_its_steps_and_finishes_with_the_nearest_action(runner):
     assert Grasp('precision') in effects  # the KNIFE is small (paper Sect. 4.2.2)
     steps = [s.fields['step'] for s in statuses(effects, 'executing')]
     now = 0.1
-    while runner.execution is not None:
+    for _ in range(100):  # 12 steps and the finish; bounded, so a broken rule fails, not hangs
+        if runner.execution is None:
+            break
         now += 0.3
         setpoint = runner.execution.setpoints[-1]
         hear_robot(runner, now, setpoint)  # the arm reached its last set-point

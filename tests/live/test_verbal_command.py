@@ -1,6 +1,6 @@
 import pytest
 
-from grounding_net.verbal_command import CommandError, parse_command
+from grounding_net.verbal_command import VerbalCommandError, parse_command
 from icub_sim.lexicon import load_lexicon
 
 LEXICON = load_lexicon()
@@ -34,12 +34,12 @@ def test_accepts_two_content_words_ignoring_case_brackets_and_fillers(text, expe
     ('USE CHOP', 'CHOP is not an object word'),
 ])
 def test_rejects_with_a_reason(text, fragment):
-    with pytest.raises(CommandError, match=fragment):
+    with pytest.raises(VerbalCommandError, match=fragment):
         parse(text)
 
 
 def test_unknown_word_message_lists_the_known_words():
-    with pytest.raises(CommandError) as err:
+    with pytest.raises(VerbalCommandError) as err:
         parse('FLY KITE')
     message = str(err.value)
     assert 'FLY' in message and 'KITE' in message

@@ -24,7 +24,7 @@ from icub_ros import paths, qos
 from icub_ros.clients import publish_string, spin_until
 from icub_ros.images import ImageConversionError, image_to_rgb
 
-from .verbal_command import CommandError, parse_command
+from .verbal_command import VerbalCommandError, parse_command
 
 DEFAULT_TOUR = ('CHOP KNIFE=KNIFE', 'USE KNIFE=KNIFE', 'HIT HAMMER=HAMMER', 'USE HAMMER=HAMMER',
                 'SLICE SLICER=SLICER', 'MAKE SLICER=SLICER', 'SCRIBBLE PEN=PEN', 'MAKE PEN=PEN')
@@ -129,7 +129,7 @@ def parse_pairs(items, dataset: dict):
         tool = tool.strip().upper()
         try:
             command = parse_command(text, dataset['action_words'], dataset['object_words'])
-        except CommandError as err:
+        except VerbalCommandError as err:
             raise SystemExit(f'demo: {text!r}: {err}')
         tool = tool or command.object_word
         if tool not in dataset['object_words']:

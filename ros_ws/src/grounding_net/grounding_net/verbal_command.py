@@ -15,7 +15,7 @@ WORDS_ECHO_LIMIT = 5   # distinct unknown words repeated in a reason; the rest a
 _BRACKETED = re.compile(r'\[[^\]]*\]')
 
 
-class CommandError(ValueError):
+class VerbalCommandError(ValueError):
     """The command cannot be carried out as given; the message says why."""
 
 
@@ -35,27 +35,27 @@ def content_words(text: str) -> list[str]:
 
 
 def parse_command(text: str, action_words, object_words) -> VerbalCommand:
-    """The (action word, object word) of `text`, or CommandError naming the problem."""
+    """The (action word, object word) of `text`, or VerbalCommandError naming the problem."""
     if text is None or not text.strip():
-        raise CommandError('empty command: say an action word and an object word, e.g. "USE KNIFE"')
+        raise VerbalCommandError('empty command: say an action word and an object word, e.g. "USE KNIFE"')
     words = content_words(text)
     actions, objects = tuple(action_words), tuple(object_words)
     unknown = [w for w in words if w not in actions and w not in objects]
     if unknown:
-        raise CommandError(
+        raise VerbalCommandError(
             f'unknown word{"s" if len(unknown) > 1 else ""} {_some_words(unknown)}; '
             f'known action words: {", ".join(actions)}; known object words: {", ".join(objects)}')
     if len(words) != 2:
-        raise CommandError(
+        raise VerbalCommandError(
             f'expected two content words (an action word then an object word), got {len(words)}: '
             f'{_some_words(words, " ") or "(none)"}')
     action, obj = words
     if action in objects and obj in actions:
-        raise CommandError(f'word order: the action word comes first ("{obj} {action}")')
+        raise VerbalCommandError(f'word order: the action word comes first ("{obj} {action}")')
     if action not in actions:
-        raise CommandError(f'{action} is not an action word; known action words: {", ".join(actions)}')
+        raise VerbalCommandError(f'{action} is not an action word; known action words: {", ".join(actions)}')
     if obj not in objects:
-        raise CommandError(f'{obj} is not an object word; known object words: {", ".join(objects)}')
+        raise VerbalCommandError(f'{obj} is not an object word; known object words: {", ".join(objects)}')
     return VerbalCommand(action, obj)
 
 
