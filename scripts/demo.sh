@@ -8,6 +8,8 @@
 #   scripts/demo.sh --record [...]        also records each command to its own MCAP file in
 #                                         out/demo/recordings/ (docs/recording.md), with the
 #                                         command and its outcome in the file's metadata
+#   scripts/demo.sh --model YAML [...]    another model: its params file (config/many_to_many.yaml:
+#                                         checkpoint, data set, lexicon; scripts/run_graph.sh --model)
 # For each command it prints what the robot did (the nearest trained action by DTW) and saves
 # what the iCub saw and the executed joint trajectory against the trained one in out/demo/.
 set -euo pipefail
@@ -17,23 +19,35 @@ OUT="${DEMO_OUT:-$ROOT/out/demo}"
 LOG_DIR="${DEMO_LOG_DIR:-$ROOT/out/logs}"
 VIEW=0
 RECORD=0
+MODEL_PARAMS=""
 words=()
-for arg in "$@"; do
-  if [[ "$arg" == --view ]]; then VIEW=1; elif [[ "$arg" == --record ]]; then RECORD=1; else words+=("$arg"); fi
+while [[ $# -gt 0 ]]; do
+  if [[ "$1" == --view ]]; then VIEW=1; elif [[ "$1" == --record ]]; then RECORD=1
+  elif [[ "$1" == --model ]]; then MODEL_PARAMS="${2:?demo: --model needs a params file}"; shift
+  else words+=("$1"); fi
+  shift
 done
+[[ -z "$MODEL_PARAMS" || -f "$MODEL_PARAMS" ]] || { echo "demo: no model params file $MODEL_PARAMS" >&2; exit 2; }
+model_args=() dataset_args=()
+if [[ -n "$MODEL_PARAMS" ]]; then
+  model_args=(--model "$MODEL_PARAMS")
+  dataset_args=(--dataset "$(grep -E '^\s+dataset:' "$MODEL_PARAMS" | awk '{print $2}')")
+fi
 set -- "${words[@]}"
 pairs=()
 if [[ $# -ge 1 ]]; then pairs+=("$1=${2:-}"); fi
 
 bash "$ROOT/scripts/setup.sh"
 # The command's words and the tool are checked against the lexicon before anything starts.
-"$ROOT/.venv/bin/python" -m grounding_net.demo --check "${pairs[@]}"
-CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" | tail -n 1)"
+"$ROOT/.venv/bin/python" -m grounding_net.demo --check "${dataset_args[@]}" "${pairs[@]}"
+CHECKPOINT=""
+[[ -z "$MODEL_PARAMS" ]] && CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" | tail -n 1)"
 mkdir -p "$OUT" "$LOG_DIR"
 
 ready="$(mktemp -u)"
 GRAPH_READY_FILE="$ready" GRAPH_LOG_DIR="$LOG_DIR" \
-  bash "$ROOT/scripts/run_graph.sh" --checkpoint "$CHECKPOINT" >"$LOG_DIR/run_graph.log" 2>&1 &
+  bash "$ROOT/scripts/run_graph.sh" ${CHECKPOINT:+--checkpoint "$CHECKPOINT"} "${model_args[@]}" \
+  >"$LOG_DIR/run_graph.log" 2>&1 &
 GRAPH_PID=$!
 stop_graph() {
   trap - EXIT INT TERM
@@ -75,7 +89,7 @@ if [[ $RECORD == 1 ]]; then
   echo "demo: recording each command to $OUT/recordings/"
 fi
 echo "demo: graph up; commands:"
-"$ROOT/.venv/bin/python" -m grounding_net.demo --out "$OUT" "${pairs[@]}"
+"$ROOT/.venv/bin/python" -m grounding_net.demo --out "$OUT" "${dataset_args[@]}" "${pairs[@]}"
 echo "demo: pictures in $OUT"
 if [[ $RECORD == 1 ]]; then
   sleep 1  # the last command's tail (the arm going home) goes into its file

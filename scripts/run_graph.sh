@@ -6,8 +6,10 @@
 # per node, each restart logged; a node past its restarts stops the graph (exit 1). A node
 # that exits 0 was stopped on purpose and is not restarted. Ctrl-C or SIGTERM stops every node
 # by its own PID (exit 0). Trains the default model first if there is none.
-#   scripts/run_graph.sh [--checkpoint PATH] [--step-period S] [--log-level LEVEL]
+#   scripts/run_graph.sh [--checkpoint PATH] [--model YAML] [--step-period S] [--log-level LEVEL]
 #                        [--params-file YAML] [--max-restarts N] [--no-setup] [--sim-time]
+#   --model          a model's params file (config/many_to_many.yaml: its checkpoint, data set
+#                    and lexicon), layered on config/graph.yaml before --params-file
 #   --log-level      debug, info (default), warn, error or fatal: passed to every node
 #   --params-file    a user's YAML layered on top of config/graph.yaml
 #   --max-restarts   restarts allowed per node (default 5; 0: a death stops the graph)
@@ -25,6 +27,7 @@ CHECKPOINT="${GROUNDING_CHECKPOINT:-}"
 STEP_PERIOD="${GROUNDING_STEP_PERIOD:-0.3}"
 LOG_LEVEL=info
 USER_PARAMS=""
+MODEL_PARAMS=""
 MAX_RESTARTS=5
 SETUP=1
 SIM_TIME=false
@@ -34,6 +37,7 @@ while [[ $# -gt 0 ]]; do
     --step-period) STEP_PERIOD="$2"; shift 2 ;;
     --log-level) LOG_LEVEL="$2"; shift 2 ;;
     --params-file) USER_PARAMS="$2"; shift 2 ;;
+    --model) MODEL_PARAMS="$2"; shift 2 ;;
     --max-restarts) MAX_RESTARTS="$2"; shift 2 ;;
     --no-setup) SETUP=0; shift ;;
     --sim-time) SIM_TIME=true; shift ;;
@@ -46,8 +50,16 @@ case "$LOG_LEVEL" in
 esac
 [[ "$MAX_RESTARTS" =~ ^[0-9]+$ ]] || { echo "run_graph: --max-restarts needs a count, not '$MAX_RESTARTS'" >&2; exit 2; }
 [[ -z "$USER_PARAMS" || -f "$USER_PARAMS" ]] || { echo "run_graph: no params file $USER_PARAMS" >&2; exit 2; }
+[[ -z "$MODEL_PARAMS" || -f "$MODEL_PARAMS" ]] || { echo "run_graph: no model params file $MODEL_PARAMS" >&2; exit 2; }
 
 [[ "$SETUP" == 1 ]] && bash "$ROOT/scripts/setup.sh"
+if [[ -n "$MODEL_PARAMS" ]]; then  # the model's checkpoint (unless --checkpoint) and the data set it must fit
+  mapfile -t MODEL < <("$ROOT/.venv/bin/python" -c 'import sys, yaml
+p = yaml.safe_load(open(sys.argv[1]))["/**/grounding_net"]["ros__parameters"]
+print(p["checkpoint"]); print(p["dataset"])' "$MODEL_PARAMS")
+  CHECKPOINT="${CHECKPOINT:-${MODEL[0]}}"
+  export GROUNDING_DATASET="${MODEL[1]}"
+fi
 CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" "$CHECKPOINT" | tail -n 1)"
 echo "run_graph: model $CHECKPOINT"
 PY="$ROOT/.venv/bin/python"
@@ -67,6 +79,7 @@ ARM_MOVE_TIME="$(awk -v p="$STEP_PERIOD" 'BEGIN { printf "%.4f", p * 2 / 3 }')"
 
 node_args() {
   local args=(--ros-args --params-file "$PARAMS")
+  [[ -n "$MODEL_PARAMS" ]] && args+=(--params-file "$MODEL_PARAMS")
   [[ -n "$USER_PARAMS" ]] && args+=(--params-file "$USER_PARAMS")
   args+=(--log-level "$LOG_LEVEL" -p "use_sim_time:=$SIM_TIME")
   case "$1" in

@@ -1,0 +1,142 @@
+"""results/generalisation/report.md from the JSON files of scripts/generalise.sh.
+
+    python -m grounding_lab.lexicon_report results/generalisation
+
+Reads DIR/paper/generalisation.json, DIR/many_to_many/generalisation.json,
+DIR/stage4/stage4.json and DIR/growth/growth.json (any that exist) and writes DIR/report.md.
+Every number is read from those files; a missing file is reported as not run.
+"""
+import json
+import sys
+from pathlib import Path
+
+GOAL = 0.90      # issue 10: held-out abstract commands, many-to-many lexicon
+
+
+def pct(x):
+    return f"{100 * x:.1f}%"
+
+
+def ci(iv):
+    return f"{pct(iv['mean'])} [{pct(iv['ci95'][0])}, {pct(iv['ci95'][1])}]"
+
+
+def p(test):
+    return f"p = {test['p']:.2g} ({test['nonzero']}/{test['n']} seeds differ, mean diff {100 * test['mean_difference']:+.1f} pts)"
+
+
+def load(path):
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def generalisation_section(name, g):
+    if g is None:
+        return [f"### {name}", "", "Not run.", ""]
+    cfg = g["config"]
+    L = [f"### {name}", "",
+         f"Data `{g['data']}`; {cfg['seeds']} seeds, default preset; held-out folds trained up to "
+         f"{g['fold_max_epochs']} epochs per stage (full run: {cfg['max_epochs']}).", "",
+         "Whole run, every command trained (closed loop, after III):", "",
+         "| figure | mean [95% t-interval] |", "|---|---|"]
+    fr = g["full_run"]["intervals"]
+    for k in ("accuracy_after_II", "accuracy_after_III", "accuracy_after_III_abstract", "vision_only_after_III",
+              "language_only_after_III", "both_silent_after_III"):
+        L.append(f"| {k.replace('_', ' ')} | {ci(fr[k])} |")
+    t = g["full_run"]["tests"]
+    L += ["", f"Full vs vision only: {p(t['full_vs_vision_only'])}; full vs language only: "
+          f"{p(t['full_vs_language_only'])}.", "",
+          "Held-out commands (accuracy on the commands a fold never heard; nulls and ablations on the same trials):", "",
+          "| split | folds x seeds | held out | stage-II-only null | vision only | language only | "
+          "in-sample reference | trained commands | held out vs null | held out vs vision only |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    for split, r in g["splits"].items():
+        if not r.get("applicable"):
+            L.append(f"| {split} | not applicable: {r['reason']} | | | | | | | | |")
+            continue
+        i, tt = r["intervals"], r["tests"]
+        L.append(f"| {split} | {r['folds_n']} x {cfg['seeds']} | **{ci(i['held_out'])}** | "
+                 f"{ci(i['stage_II_only_null'])} | {ci(i['held_out_vision_only'])} | "
+                 f"{ci(i['held_out_language_only'])} | {ci(i['in_sample_reference'])} | {ci(i['trained_commands'])} | "
+                 f"{p(tt['held_out_vs_stage_II_only_null'])} | {p(tt['held_out_vs_vision_only'])} |")
+    L.append("")
+    for split, r in g["splits"].items():
+        if r.get("applicable"):
+            v = r["verdict"]
+            L.append(f"- {split}: generalisation beyond the null **{'shown' if v['generalises_beyond_null'] else 'not shown'}**; "
+                     f"language needed (beats vision only) **{'shown' if v['language_needed'] else 'not shown'}**. "
+                     "Per fold: " + ", ".join(f"{f['held_out']} {pct(f['accuracy'])}" for f in r["folds"]) + ".")
+    L.append("")
+    return L
+
+
+def stage4_section(s):
+    if s is None:
+        return ["### Words learned later (stage IV)", "", "Not run.", ""]
+    i, t = s["intervals"], s["tests"]
+    L = ["### Words learned later (stage IV)", "",
+         f"New actions {', '.join(s['new_actions'])}; new words {', '.join(s['new_words'])}; "
+         f"{s['config']['seeds']} seeds. Stage IV sets: {s['stage_IV_sets']} sequences; converged "
+         f"{s['stage_IV_converged']}, median epochs {s['stage_IV_epochs_median']}. From scratch: "
+         f"{s['from_scratch_source']}.", "",
+         "| condition | new commands | old commands | forgetting (old: base - after) |", "|---|---|---|---|",
+         f"| base (old words only, before IV) | {ci(i['base_new'])} | {ci(i['base_old'])} | |",
+         f"| stage IV without rehearsal | {ci(i['without_rehearsal_new'])} | {ci(i['without_rehearsal_old'])} | "
+         f"{ci(i['without_rehearsal_forgetting'])} |",
+         f"| stage IV with rehearsal | {ci(i['with_rehearsal_new'])} | {ci(i['with_rehearsal_old'])} | "
+         f"{ci(i['with_rehearsal_forgetting'])} |",
+         f"| from scratch (all words, stages I-III) | {ci(i['from_scratch_new'])} | {ci(i['from_scratch_old'])} | |",
+         "", "Paired Wilcoxon tests over seeds:", ""]
+    L += [f"- {k.replace('_', ' ')}: {p(v)}" for k, v in t.items()]
+    return L + [""]
+
+
+def growth_section(g):
+    if g is None:
+        return ["### Cost against lexicon size", "", "Not run.", ""]
+    L = ["### Cost against lexicon size", "",
+         f"Synthetic lexicons (grounding_lab.growth), {g['seeds']} seeds, at most {g['max_epochs_per_stage']} epochs "
+         "per stage (a fixed budget, so accuracy is at equal training, not at convergence). Plot: `growth/growth.png`.", "",
+         "| tools | inputs | outputs | stage III sequences | dataset s | training s | ms per seed-epoch | "
+         "evaluation s | accuracy after III | chance |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for q in g["points"]:
+        L.append(f"| {q['tools']} | {q['inputs']} | {q['outputs']} | {q['sequences_stage_III']} | "
+                 f"{q['dataset_seconds']:.2f} | {q['train_seconds']:.0f} | "
+                 f"{1e3 * q['train_seconds'] / max(q['seed_epochs'], 1):.2f} | {q['eval_seconds']:.1f} | "
+                 f"{ci(q['accuracy_after_III'])} | {pct(q['chance'])} |")
+    L += ["", f"Complexity: {g['complexity']}", "",
+          "Times are wall seconds on the shared 2-core machine under other people's load: compare within the table "
+          "only.", ""]
+    return L
+
+
+def write(dirpath):
+    d = Path(dirpath)
+    paper, m2m = load(d / "paper" / "generalisation.json"), load(d / "many_to_many" / "generalisation.json")
+    L = ["# Beyond the paper's lexicon (issue 10)", "",
+         "Made by `scripts/generalise.sh` (grounding_lab.generalisation, stage4, growth, lexicon_report). "
+         "Accuracy is closed-loop nearest-target accuracy (the produced movement's DTW is smallest to its own "
+         "action's recorded trajectory, among its class and among all targets), per seed, mean with a 95% "
+         "t-interval over seeds; tests are Wilcoxon signed-rank, paired over seeds (grounding_lab.stats).", "",
+         "## Held-out commands", ""]
+    L += generalisation_section("Paper lexicon (data/lexicon.json: one tool per action)", paper)
+    L += ["## A lexicon where language must steer", "",
+          "`data/lexicon_many_to_many.json`: 6 tools, each affording one iterative and one non-iterative Table 1 "
+          "action (KNIFE: CHOP, SLICE; SAW: CUT, SLIT; HAMMER: HIT, HOLE; STONE: POUND, HOLLOW; PENCIL: DRAW, "
+          "SCRIBBLE; BRUSH: PAINT, SCRAWL). Seeing the KNIFE leaves two actions open; the words choose.", ""]
+    L += generalisation_section("Many-to-many lexicon", m2m)
+    if m2m is not None:
+        reached = [s for s, r in m2m["splits"].items() if r.get("applicable")
+                   and r["intervals"]["held_out"]["mean"] >= GOAL]
+        L += [f"Goal (>= {pct(GOAL)} on held-out abstract commands): "
+              + (f"reached on {', '.join(reached)}." if reached else "**not reached** on any split; the figures "
+                 "above are what was measured."), ""]
+    L += ["## Words learned later", ""]
+    L += stage4_section(load(d / "stage4" / "stage4.json"))
+    L += ["## Cost growth", ""]
+    L += growth_section(load(d / "growth" / "growth.json"))
+    (d / "report.md").write_text("\n".join(L) + "\n")
+    return d / "report.md"
+
+
+if __name__ == "__main__":
+    print(write(sys.argv[1] if len(sys.argv) > 1 else "results/generalisation"))

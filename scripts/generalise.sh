@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Issue 10, beyond the paper's lexicon, into results/generalisation/ (report.md, JSON, growth.png):
+# held-out commands on the paper's lexicon and on the many-to-many lexicon (leave-one-out, two
+# tools' abstract commands, basic pairs where the lexicon allows them), accuracy and
+# language/vision ablations there, words learned later (stage IV with/without rehearsal, from
+# scratch), cost against lexicon size (12, 24, 48 tools), and the shipped many-to-many model
+# (models/many_to_many.pt + .npz: the many-to-many full run). Trainings run under nice 10.
+#
+#   scripts/generalise.sh                  # 25 seeds (about 1 h of CPU on an idle 2-core machine)
+#   scripts/generalise.sh --quick          # CI size: 3 seeds, 300 epochs, into runs/generalise_quick
+#   scripts/generalise.sh --out DIR        # write somewhere else
+#   scripts/generalise.sh --report-only    # rewrite DIR/report.md from the JSON already there
+set -euo pipefail
+usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
+quick=0; out=""; report_only=0
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --quick) quick=1 ;;
+    --out) out="$2"; shift ;;
+    --report-only) report_only=1 ;;
+    *) echo "generalise.sh: unknown argument $1 (use --quick, --out DIR, --report-only, --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+cd "$ROOT"
+if [[ "$quick" == 1 ]]; then
+  out="${out:-runs/generalise_quick}"; size=(--quick); growth_sizes=12,24; fold_epochs=()
+else
+  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48; fold_epochs=(--max-epochs 5000)
+fi
+PY="$ROOT/.venv/bin/python"
+if [[ "$report_only" == 0 ]]; then
+  bash scripts/setup.sh
+  [[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh
+  [[ -f data/dataset_many_to_many.json ]] || bash scripts/make_dataset.sh --lexicon data/lexicon_many_to_many.json \
+      --output data/dataset_many_to_many.json --figure ""
+  mkdir -p "$out"
+  echo "== held-out commands, paper lexicon | many-to-many lexicon (two processes, nice 10)"
+  nice -n 10 "$PY" -m grounding_lab.generalisation --data data/dataset_v1.json --out "$out/paper" "${size[@]}" \
+      2>&1 | sed -u 's/^/[paper] /' &
+  paper_pid=$!
+  nice -n 10 "$PY" -m grounding_lab.generalisation --data data/dataset_many_to_many.json --out "$out/many_to_many" \
+      "${size[@]}" "${fold_epochs[@]}" 2>&1 | sed -u 's/^/[many-to-many] /' &
+  m2m_pid=$!
+  wait "$paper_pid"
+  echo "== words learned later (stage IV); from scratch = the paper lexicon's full run"
+  nice -n 10 "$PY" -m grounding_lab.stage4 --data data/dataset_v1.json --out "$out/stage4" "${size[@]}" \
+      --scratch "$out/paper/runs/full/checkpoint.pt"
+  wait "$m2m_pid"
+  echo "== cost against lexicon size ($growth_sizes tools)"
+  nice -n 10 "$PY" -m grounding_lab.growth --out "$out/growth" --sizes "$growth_sizes" "${size[@]}"
+  if [[ "$quick" == 0 ]]; then
+    cp "$out/many_to_many/runs/full/best.pt" models/many_to_many.pt
+    "$PY" -m grounding_lab.checkpoint export models/many_to_many.pt
+  fi
+fi
+"$PY" -m grounding_lab.lexicon_report "$out"
+echo "== wrote $out/report.md"
