@@ -196,8 +196,10 @@ class CommandRunner:
             self.features = _Heard(now, None)
         elif values.size == self.live.feature_count and np.all(np.isfinite(values)):
             self.features = _Heard(now, np.round(values))
+        elif values.size != self.live.feature_count:
+            raise InputError(f'features of {values.size} values (expected {self.live.feature_count})')
         else:
-            raise InputError(f'features of {values.size} values (expected {self.live.feature_count}, finite)')
+            raise InputError(f'features of {values.size} values, not all finite')
         self.scene.on_features(now, self.features.value)
 
     def on_scene_change(self, now: float) -> None:
