@@ -66,6 +66,10 @@ def test_a_command_whose_bridge_dies_is_aborted_and_the_restarted_bridge_execute
     readies = talker.ready_count()
     assert wait_for(lambda: 'icub_bridge exited' in graph.output() and graph.pid_of('icub_bridge') != bridge, 30)
     assert wait_for(lambda: talker.ready_count() > readies, 90), graph.logs()
+    # Back: its joint states reach the network ('ready') and its camera the detector again
+    # (features; its render workers start after the joint stream).
+    heard = time.monotonic()
+    assert wait_for(lambda: talker.features and talker.features[-1] > heard, 60), graph.logs()
     back_at = time.time()   # the network's stamps are on this clock
     statuses = place_and_say(talker, 'KNIFE', 'CHOP', 'after restart')
     assert statuses and statuses[0]['state'] == 'accepted', (statuses, graph.logs())
