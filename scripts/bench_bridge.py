@@ -111,14 +111,18 @@ def frame_times(renderer, frames):
             pool.wait_ready()
             snapshot = world.snapshot()
             pool.render(snapshot)
-            times = []
+            worker = pool.workers[0]._process.pid
+            times, cpu0 = [], processes()[worker][1]
             for _ in range(frames):
                 start = time.perf_counter()
                 pool.render(snapshot)
                 times.append(1000 * (time.perf_counter() - start))
+            cpu = processes()[worker][1] - cpu0
     finally:
         world.close()
-    return {'min': round(min(times), 1), 'median': round(statistics.median(times), 1)}
+    # Wall time depends on the machine's load; the worker's CPU time per frame much less so.
+    return {'min': round(min(times), 1), 'median': round(statistics.median(times), 1),
+            'cpu_ms_per_frame': round(1000 * cpu / frames, 1)}
 
 
 def measure(candidate, options, bridge_args):
@@ -223,11 +227,11 @@ def main():
         for renderer in renderers:
             print(f'bench_bridge: timing {options.frames} {renderer} frames', file=sys.stderr)
             frame_ms[renderer] = frame_times(renderer, options.frames)
-        if 'egl' in renderers:  # llvmpipe's own threads against the one-thread default
+        if 'egl' in renderers:  # llvmpipe's default (a thread per core) against one thread
             saved = os.environ.get('LP_NUM_THREADS')
-            os.environ['LP_NUM_THREADS'] = '2'
+            os.environ['LP_NUM_THREADS'] = '1'
             try:
-                frame_ms['egl, llvmpipe 2 threads'] = frame_times('egl', options.frames)
+                frame_ms['egl, llvmpipe 1 thread'] = frame_times('egl', options.frames)
             finally:
                 os.environ.pop('LP_NUM_THREADS')
                 if saved is not None:
@@ -238,7 +242,10 @@ def main():
         for repeat in range(options.repeats):
             for candidate in options.candidates:
                 print(f'bench_bridge: run {repeat + 1}/{options.repeats}, {label(candidate)}', file=sys.stderr)
-                runs[label(candidate)].append(measure(candidate, options, bridge_args))
+                run = measure(candidate, options, bridge_args)
+                runs[label(candidate)].append(run)
+                print(f'bench_bridge:   camera {run["image_hz"]} Hz, joint states {run["joint_states_hz"]} Hz, '
+                      f'load {run["load_avg_1min"]}', file=sys.stderr)
     finally:
         rclpy.try_shutdown()
     results = {name: summary(r) for name, r in runs.items()}

@@ -29,9 +29,9 @@ APT_PACKAGES = 'libegl1 libegl-mesa0 libgl1-mesa-dri'
 # TinyRenderer's (measured 62-77 ms against 38-57 ms), and it casts shadows the
 # TinyRenderer frames never had.
 SHADOW_FLAG_SYMBOL = b'useShadowMap'
-# llvmpipe starts one rasteriser thread per core by default; the render workers are the
-# parallelism here, and on 2 shared cores extra threads only queue behind each other.
-LLVMPIPE_THREADS = '1'
+# llvmpipe rasterises with one thread per core unless LP_NUM_THREADS says otherwise. That
+# default is kept: a frame costs the same CPU with 1 or 2 threads (36.5 and 35.5 ms measured
+# in one run) and arrives sooner with 2 (median 153 against 212 ms on a loaded machine).
 
 
 class RendererUnavailable(RuntimeError):
@@ -60,7 +60,6 @@ def load(client) -> int:
     """Load the plugin into a fresh client (before any body is created); its plugin id."""
     from .robot import quiet_stdio
     check_libraries()
-    os.environ.setdefault('LP_NUM_THREADS', LLVMPIPE_THREADS)
     path = plugin_path()
     with quiet_stdio():  # the plugin prints its GL strings
         plugin = client.loadPlugin(path, PLUGIN_ENTRY)
