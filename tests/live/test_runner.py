@@ -1,13 +1,13 @@
 """CommandRunner's rules without ROS: acceptance, stepping, finishing, and what it refuses."""
 import numpy as np
 import pytest
+from livegraph import default_checkpoint
+from rosgraph import ROOT
 
 from grounding_lab.data import load_dataset
 from grounding_net.live import LiveNetwork
 from grounding_net.runner import ECHO_LIMIT, CommandRunner, Grasp, RunnerConfig, Setpoint, Status, Words, echo
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
-from livegraph import default_checkpoint
-from rosgraph import ROOT
 
 DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')
 NAMES = list(ARM_JOINTS) + list(NECK_JOINTS)

@@ -2,16 +2,16 @@
 import math
 import time
 
-import numpy as np
 import pytest
 from geometry_msgs.msg import PointStamped
+from rosgraph import GraphClient, NodeProcess, wait_for
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32MultiArray, String
 
-from icub_ros.qos import COMMAND as RELIABLE, LATEST
+from icub_ros.qos import COMMAND as RELIABLE
+from icub_ros.qos import LATEST
 from icub_sim.features import tool_features
 from icub_sim.lexicon import load_lexicon
-from rosgraph import GraphClient, NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph
 NODES = ('icub_bridge', 'object_detector', 'head_tracker')

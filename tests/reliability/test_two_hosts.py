@@ -14,10 +14,10 @@ import subprocess
 import time
 
 import pytest
-
-from icub_ros.graph import params_file
 from livegraph import default_checkpoint
 from rosgraph import ROOT, VENV_BIN, wait_for
+
+from icub_ros.graph import params_file
 
 pytestmark = pytest.mark.graph
 PREFIX = f'icubt{os.getpid() % 10000}'
@@ -94,8 +94,7 @@ def test_the_bridge_on_one_host_and_the_rest_on_another(link, ros_env, tmp_path)
     client = ['ip', 'netns', 'exec', BRAIN_NS, str(VENV_BIN / 'python'), '-m', 'grounding_net.user_commands']
 
     def logs():
-        return '\n'.join(f'--- {p.args[4]}\n{(tmp_path / f"{p.args[3]}-{os.path.basename(p.args[4])}.log").read_text()[-1500:]}'
-                         for p, _ in started)
+        return '\n'.join(f'--- {log.name}\n{open(log.name).read()[-1500:]}' for _, log in started)
     try:
         up = subprocess.run([*client, 'wait-graph', 'icub_bridge', 'object_detector', 'head_tracker',
                              'grounding_net', '--timeout', '120'], env=brain_env, capture_output=True, text=True)

@@ -15,8 +15,8 @@ from icub_ros import qos
 from icub_ros.images import ImageConversionError, intrinsics_from_camera_info
 from icub_ros.node_main import main_for
 from icub_ros.params import declare
-from icub_ros.throttle import ThrottledWarnings
 from icub_ros.stamps import stamp_seconds
+from icub_ros.throttle import ThrottledWarnings
 from icub_sim.camera import CameraIntrinsics
 from icub_sim.robot import DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TABLE_TOP_Z

@@ -18,8 +18,8 @@ from icub_ros import paths, qos
 from icub_ros.images import ImageConversionError, image_msg, image_to_rgb, intrinsics_from_camera_info
 from icub_ros.node_main import StartupError, main_for
 from icub_ros.params import declare
-from icub_ros.throttle import ThrottledWarnings
 from icub_ros.stamps import stamp_seconds
+from icub_ros.throttle import ThrottledWarnings
 from icub_sim.camera import CameraIntrinsics
 from icub_sim.lexicon import LexiconError, load_lexicon
 from icub_sim.robot import DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
@@ -31,7 +31,6 @@ from .descriptors import NAMES
 from .detector import DetectorParams, ObjectDetector, Status, segmented_image
 from .segmentation import SegmentationParams
 from .shape_model import ShapeModel, ShapeModelError
-
 
 
 class ObjectDetectorNode(Node):
