@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import re
-import time
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -21,12 +20,12 @@ from grounding_lab.data import DatasetError, load_dataset
 from icub_ros import paths, qos
 from icub_ros.node_main import StartupError, main_for
 from icub_ros.params import declare
+from icub_ros.throttle import ThrottledWarnings
 from icub_sim.robot import ARM_JOINTS
 
 from .live import CheckpointError, LiveNetwork
 from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, Status, Words
 
-WARN_PERIOD_S = 5.0
 NUMBERS = re.compile(r'[\d.]+')
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
 # Commands are queued this deep: a flood is answered or counted by the runner's policy
@@ -65,7 +64,7 @@ class GroundingNode(Node):
             raise StartupError(str(err)) from err
         self.get_logger().info(f'loaded {checkpoint} (seed {seed}), dataset {dataset}')
         self.runner = CommandRunner(live, ARM_JOINTS, config)
-        self._warned_at: dict[str, float] = {}
+        self._warn = ThrottledWarnings(self.get_logger()).warn
 
         self.arm_publisher = self.create_publisher(JointState, 'icub/right_arm/command', qos.COMMAND)
         self.grasp_publisher = self.create_publisher(String, 'icub/right_hand/grasp', qos.COMMAND)
@@ -89,7 +88,7 @@ class GroundingNode(Node):
                                                  sequence)
         except InputError as err:
             topic = self.resolve_topic_name('icub/joint_states')
-            self._warn('joint_states', f'ignoring a joint state on {topic}: {err}')
+            self._warn(f'joint_states {NUMBERS.sub("#", str(err))[:40]}', f'ignoring a joint state on {topic}: {err}')
             effects = err.effects  # a non-finite state aborts the command in flight
         self.apply(effects)
 
@@ -97,7 +96,8 @@ class GroundingNode(Node):
         try:
             self.runner.on_features(self._now(), msg.data)
         except ValueError as err:
-            self._warn('features', f'ignoring {self.resolve_topic_name("object_detector/features")}: {err}')
+            self._warn(f'features {NUMBERS.sub("#", str(err))[:40]}',  # one per kind of problem
+                       f'ignoring {self.resolve_topic_name("object_detector/features")}: {err}')
 
     def on_scene_change(self, msg: String) -> None:
         self.runner.on_scene_change(self._now())
@@ -146,14 +146,6 @@ class GroundingNode(Node):
         elif status.state != 'executing':
             self.get_logger().info(f'{status.state} {status.command!r}' + (
                 f' -> {fields["nearest_action"]}' if 'nearest_action' in fields else ''))
-
-    def _warn(self, key: str, text: str) -> None:
-        # Once per WARN_PERIOD_S per kind: a stream of bad messages must not flood the log.
-        key = f'{key} {NUMBERS.sub("#", text)[:60]}'  # per input and kind of problem
-        now = time.monotonic()
-        if now - self._warned_at.get(key, -1e9) >= WARN_PERIOD_S:
-            self._warned_at[key] = now
-            self.get_logger().warning(text)
 
 
 main = main_for(GroundingNode, 'grounding_net')
