@@ -12,7 +12,7 @@ import json
 import re
 
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
@@ -28,9 +28,10 @@ from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, St
 
 NUMBERS = re.compile(r'[\d.]+')
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
-# Commands are queued this deep: a flood is answered or counted by the runner's policy
-# (runner.py), not lost unseen in a short DDS queue.
-COMMAND_QUEUE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# Commands are kept, all of them (reliable, keep all: a full queue holds the writer back rather
+# than dropping), so a flood is answered or counted by the runner's policy (runner.py), not
+# lost unseen in a short DDS queue.
+COMMAND_QUEUE = QoSProfile(depth=1, history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class GroundingNode(Node):

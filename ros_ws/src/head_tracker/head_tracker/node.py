@@ -85,7 +85,8 @@ class HeadTrackerNode(Node):
         try:
             seen = intrinsics_from_camera_info(msg)
         except ImageConversionError as err:
-            self._warn('camera_info', f'ignoring {self.resolve_topic_name("icub/camera/camera_info")}: {err}')
+            self._warn(f'camera_info {str(err)[:24]}',  # one per kind of problem
+                       f'ignoring {self.resolve_topic_name("icub/camera/camera_info")}: {err}')
             return
         centre = (seen.cx, seen.cy)
         if centre != self.params.centre or seen.fx != self.plane.camera_matrix[0, 0]:

@@ -94,7 +94,8 @@ class ObjectDetectorNode(Node):
         try:
             seen = intrinsics_from_camera_info(msg)
         except ImageConversionError as err:
-            self._warn('camera_info', f'ignoring {self.resolve_topic_name("icub/camera/camera_info")}: {err}')
+            self._warn(f'camera_info {str(err)[:24]}',  # one per kind of problem
+                       f'ignoring {self.resolve_topic_name("icub/camera/camera_info")}: {err}')
             return
         k = seen.matrix()
         if (seen.width, seen.height) != (self.intrinsics.width, self.intrinsics.height) or not np.allclose(
