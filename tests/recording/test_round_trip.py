@@ -55,7 +55,7 @@ def episode(ros_env, ros_context, tmp_path_factory):
                                                         '--ready-file', str(ready)], logs)
         assert wait_for(ready.exists, 30), recorder.log()
         time.sleep(1.0)  # the recorder's readers matched by every publisher
-        graph.place(TOOL, DATASET['features'][TOOL])
+        graph.place(TOOL, DATASET['features'][TOOL], timeout=60)  # a loaded machine settles slowly
         done = graph.say(COMMAND)[-1]
         assert done['state'] == 'done', done
         assert wait_for(lambda: not recorder.alive(), 20), 'the recorder did not stop after the command'

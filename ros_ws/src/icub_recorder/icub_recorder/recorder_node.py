@@ -120,9 +120,10 @@ class EpisodeFiles:
 
 def run(args) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.task import Future
 
     class RecorderNode(Node):
         def __init__(self, files: EpisodeFiles):
@@ -137,7 +138,9 @@ def run(args) -> int:
             self.final_at = None
             self.commands_done = 0
             self.error: str | None = None
-            self.stop_requested = False
+            # Set when the recording should end: one executor spin until then, not a loop
+            # of spin_once calls, whose per-call cost would hold the 100 Hz stream back.
+            self.stopped = Future()
             self._discover()
             self.create_timer(DISCOVERY_PERIOD_S, self._discover)
             self.create_timer(args.flush_period, self._flush)
@@ -217,7 +220,7 @@ def run(args) -> int:
 
         def _check_episode(self):
             if args.duration and (time.time_ns() - self.started_wall_ns) * 1e-9 >= args.duration:
-                self.stop_requested = True
+                self.stop()
             if self.final_at is None or time.monotonic() - self.final_at < args.tail:
                 return
             outcome, self.final_at = self.tracker.current, None
@@ -225,7 +228,7 @@ def run(args) -> int:
             if args.per_command:
                 self._rotate(outcome)
             if args.commands and self.commands_done >= args.commands:
-                self.stop_requested = True
+                self.stop()
 
         def _rotate(self, outcome):
             try:
@@ -249,19 +252,21 @@ def run(args) -> int:
             if not self.error:
                 self.error = text
                 self.get_logger().fatal(text)
+            self.stop()
+
+        def stop(self):
+            if not self.stopped.done():
+                self.stopped.set_result(True)
 
     rclpy.init(args=sys.argv)
-    stop = {'signal': False}
-
-    def on_term(_signum, _frame):
-        stop['signal'] = True
-    signal.signal(signal.SIGTERM, on_term)
     node = None
     try:
         files = EpisodeFiles(args)
         node = RecorderNode(files)
-        while rclpy.ok() and not (node.error or node.stop_requested or stop['signal']):
-            rclpy.spin_once(node, timeout_sec=0.1)
+        signal.signal(signal.SIGTERM, lambda _signum, _frame: node.stop())
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin_until_future_complete(node.stopped)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (RecordingError, SchemaError) as err:
