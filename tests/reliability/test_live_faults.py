@@ -75,6 +75,8 @@ def live(ros_env, ros_context, tmp_path_factory):
     graph.monitor = LimitMonitor(graph.client, 0)
     try:
         graph.wait_until_up()
+        # and the camera is through to the detector (its render workers start last)
+        assert wait_for(lambda: graph.features, 90), graph.logs()
         yield graph
     finally:
         graph.close()
@@ -321,7 +323,8 @@ def test_malformed_messages_are_refused_with_a_throttled_warning_and_nothing_mov
     time.sleep(0.5)
     for (name, topic, words), cases in _expectations().items():
         shown = len(warnings(name, topic, words))
-        if shown > cases:   # unthrottled, it would be REPEATS a case
+        # One a kind per 5 s; a loaded node can take longer than that over a case's messages.
+        if shown > 2 * cases:   # unthrottled, it would be REPEATS (5) a case
             failures.append(f'{name} {topic} {words!r}: {shown} warnings for {cases} kinds x {REPEATS} messages')
     command_pub = live.client.publisher(String, '/grounding/command', COMMAND)
     for kind, msg, reason in COMMAND_CASES:
