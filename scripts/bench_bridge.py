@@ -125,6 +125,58 @@ def frame_times(renderer, frames):
             'cpu_ms_per_frame': round(1000 * cpu / frames, 1)}
 
 
+def bridge_cpu_budget(samples=200):
+    """CPU ms the bridge process spends, per unit, on what it does besides rendering.
+
+    Wall time on a loaded machine says little; CPU time per unit is what the cores must
+    supply: physics per simulated second, one joint-state message, one image (+ info) message
+    built and published over DDS with nobody subscribed (the serialising and handing over).
+    """
+    from rclpy.node import Node
+    from sensor_msgs.msg import CameraInfo, Image, JointState
+    from icub_bridge.conversion import joint_state_msg
+    from icub_ros.images import camera_info_msg, image_msg
+    from icub_sim.world import World
+    import numpy as np
+    world = World.create()
+    try:
+        world.run_for(0.1)
+        start = time.process_time()
+        world.run_for(1.0)
+        physics = time.process_time() - start
+    finally:
+        world.close()
+    node = Node('bench_bridge_budget')
+    try:
+        joints = node.create_publisher(JointState, 'bench_budget/joint_states', 10)
+        images = node.create_publisher(Image, 'bench_budget/image_raw', 10)
+        infos = node.create_publisher(CameraInfo, 'bench_budget/camera_info', 10)
+        rgb = np.zeros((240, 320, 3), np.uint8)
+        names, values = [f'j{k}' for k in range(13)], [0.0] * 13
+        intrinsics = __import__('icub_sim.camera', fromlist=['CameraIntrinsics']).CameraIntrinsics()
+        stamp = node.get_clock().now().to_msg()
+        start = time.process_time()
+        for _ in range(samples):
+            joints.publish(joint_state_msg(names, values, values, stamp))
+        joint = (time.process_time() - start) / samples
+        start = time.process_time()
+        for _ in range(samples // 4):
+            images.publish(image_msg(rgb, stamp, 'head_camera_optical'))
+            infos.publish(camera_info_msg(intrinsics, stamp, 'head_camera_optical'))
+        image = (time.process_time() - start) / (samples // 4)
+    finally:
+        node.destroy_node()
+    return {'physics_ms_per_sim_s': round(1000 * physics, 1), 'joint_state_ms_per_msg': round(1000 * joint, 3),
+            'image_ms_per_msg': round(1000 * image, 3)}
+
+
+def cores_needed(frame_ms, budget, camera_hz, joint_hz=100.0):
+    """Cores the bridge and its workers need for camera_hz frames and joint_hz joint states."""
+    bridge = (budget['physics_ms_per_sim_s'] + joint_hz * budget['joint_state_ms_per_msg']
+              + camera_hz * budget['image_ms_per_msg']) / 1000
+    return {name: round(bridge + camera_hz * t['cpu_ms_per_frame'] / 1000, 2) for name, t in frame_ms.items()}
+
+
 def measure(candidate, options, bridge_args):
     import rclpy
     from rclpy.node import Node
@@ -237,6 +289,7 @@ def main():
                 if saved is not None:
                     os.environ['LP_NUM_THREADS'] = saved
     rclpy.init()
+    budget = bridge_cpu_budget()
     runs = {label(c): [] for c in options.candidates}
     try:
         for repeat in range(options.repeats):
@@ -258,7 +311,9 @@ def main():
     print(json.dumps({
         'camera_rate_asked': options.camera_rate, 'seconds': options.seconds, 'repeats': options.repeats,
         'moving_arm': options.moving, 'image_size': [320, 240], 'baseline': baseline,
-        'frame_ms': frame_ms, 'candidates': results,
+        'frame_ms': frame_ms, 'bridge_cpu_ms': budget,
+        'cores_needed_at_camera_rate': cores_needed(frame_ms, budget, options.camera_rate) if frame_ms else None,
+        'candidates': results,
         'load_avg_1min_start': round(load_start, 2), 'load_avg_1min_end': round(os.getloadavg()[0], 2),
         'cores': os.cpu_count()}))
     return 0
