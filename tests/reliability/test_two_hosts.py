@@ -100,9 +100,14 @@ def test_the_bridge_on_one_host_and_the_rest_on_another(link, ros_env, tmp_path)
                              'grounding_net', '--timeout', '120'], env=brain_env, capture_output=True, text=True)
         assert up.returncode == 0, up.stderr + logs()
         sent_before = tx_bytes(ROBOT_NS, f'{PREFIX}a')
-        placed = wait_for(lambda: subprocess.run([*client, 'place', 'KNIFE'], env=brain_env,
-                                                 capture_output=True).returncode == 0, 60)
-        assert placed, logs()
+        bridge_log = started[0][1].name
+
+        def place():
+            # `place` publishes once anyone subscribes to sim/object: the network on this side
+            # may be matched before the bridge across the link is, so place until it says so.
+            subprocess.run([*client, 'place', 'KNIFE'], env=brain_env, capture_output=True)
+            return wait_for(lambda: 'placed KNIFE' in open(bridge_log).read(), 3.0)
+        assert wait_for(place, 90, interval=0.5), logs()
         time.sleep(3.0)  # the camera's frames cross the link; the detector settles on the knife
         said = None
         for _ in range(5):  # the network may not have heard the robot's first joint states yet
