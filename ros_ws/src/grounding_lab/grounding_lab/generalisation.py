@@ -43,6 +43,24 @@ from .train import train_run
 QUICK = {"seeds": 3, "max_epochs": 300}
 
 
+def pin_fused_libraries():
+    """A long run keeps the fused trainer it first built for each layout: fused.library
+    rebuilds whenever fused.cpp changes, and an edit of the source during an hour-long run
+    must neither cost a rebuild per stage nor mix two builds in one result."""
+    from . import fused
+    if getattr(fused.library, "pinned", False):
+        return
+    built, first_build = {}, fused.library
+
+    def library(layout=None):
+        key = None if layout is None else (layout.n_in, layout.n_out, layout.in_joints.start, layout.n_joint)
+        if key not in built:
+            built[key] = first_build(layout)
+        return built[key]
+    library.pinned = True
+    fused.library = library
+
+
 def key(seq):
     return (seq["stage"], seq["action_word"], seq["object_word"])
 
@@ -198,6 +216,7 @@ def whole_run_figures(base):
 
 
 def run_all(data_path, out, quick=False, splits=("loo", "tool_pairs", "basic_pairs"), max_epochs=None, log=print):
+    pin_fused_libraries()
     dataset = load_dataset(data_path)
     config = get_preset("default", data_path=str(data_path), **(QUICK if quick else {}))
     max_epochs = max_epochs or config.max_epochs

@@ -64,6 +64,8 @@ def synthetic_lexicon(base, n_tools):
 
 
 def measure(n_tools, base, size, log):
+    from .generalisation import pin_fused_libraries
+    pin_fused_libraries()
     from icub_sim.lexicon import parse_lexicon
     t = time.perf_counter()
     lexicon = synthetic_lexicon(base, n_tools)

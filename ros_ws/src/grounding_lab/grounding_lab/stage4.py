@@ -61,6 +61,8 @@ def as_run(blob_base, stages, dataset):
 
 
 def run_all(data_path, out, quick=False, scratch_checkpoint=None, log=print):
+    from .generalisation import pin_fused_libraries
+    pin_fused_libraries()
     dataset = load_dataset(data_path)
     config = get_preset("default", data_path=str(data_path), **(QUICK if quick else {}))
     lower, upper = normalisation_limits(dataset, config)        # the whole data set's, for every condition
