@@ -2,20 +2,39 @@
 // batch of independent networks, many epochs per call (fused.py builds and calls it).
 //
 // Networks are independent, so the loop runs network-outer, epoch-inner: one network's
-// weights (~6 KB), optimiser state and activations (~70 KB) stay in L1/L2 for the whole
-// chunk of epochs, and the batch splits over threads with no synchronisation at all.
-// The arithmetic is model.py's (tests/grounding_lab/test_fused.py holds it to autograd).
+// weights, optimiser state and activations (~100 KB) stay in L1/L2 for a whole chunk of
+// epochs, and the batch splits over threads with no synchronisation. Inside, the layout is
+// padded to compile-time sizes (hidden HP = 16/32/64, outputs 64, motor 8), so every small
+// product is a few full vector operations; only what the time recursion needs (hidden units,
+// motor outputs, the motor error fed back) is computed step by step, the rest as one product
+// over all steps, as bptt.py does. The arithmetic is model.py's; tests/grounding_lab/
+// test_fused.py holds it to the torch trainer and the autograd reference.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 #include <xmmintrin.h>
-#include <pmmintrin.h>
 
 namespace {
 
-constexpr int N_IN = 56, N_OUT = 49, T = 12, J = 7;
-constexpr int IN_JOINTS = 14, IN_STATE = 49, OUT_JOINTS = 26;
+// The layout is the lexicon's (grounding_lab.data.Layout): fused.py compiles one library per
+// layout with -D flags (fused.layout_flags), so the sizes stay compile-time constants.
+#ifndef LAYOUT_N_IN   // built without -D flags: the paper's layout (14 | 7 | 12 | 16 | 7 in, 49 out)
+#define LAYOUT_N_IN 56
+#define LAYOUT_N_OUT 49
+#define LAYOUT_STEPS 12
+#define LAYOUT_JOINTS 7
+#define LAYOUT_IN_JOINTS 14
+#define LAYOUT_IN_STATE 49
+#define LAYOUT_OUT_JOINTS 26
+#define LAYOUT_OUT_PADDED 64
+#define LAYOUT_JOINTS_PADDED 8
+#endif
+constexpr int N_IN = LAYOUT_N_IN, N_OUT = LAYOUT_N_OUT, T = LAYOUT_STEPS, J = LAYOUT_JOINTS;
+constexpr int IN_JOINTS = LAYOUT_IN_JOINTS, IN_STATE = LAYOUT_IN_STATE, OUT_JOINTS = LAYOUT_OUT_JOINTS;
+constexpr int OP = LAYOUT_OUT_PADDED, MP = LAYOUT_JOINTS_PADDED;     // padded outputs, padded motor outputs
+static_assert(OP >= N_OUT && MP >= J, "padded sizes must hold the layout");
 
 template <typename F> inline F logistic(F x) {
   // Saturated anyway beyond +-50; the clamp keeps exp finite under -ffast-math.
@@ -40,217 +59,359 @@ template <typename F> struct Arrays {
   F *mse_start, *mse_end, *motor_end, *curve;   // (K,), curve (curve_rows, K)
 };
 
-template <typename F> struct Workspace {
-  std::vector<F> base, h, y, fed, da_static, g_in, g_out, dz;
-  void size(int n, int H) {
-    base.assign(size_t(n) * H, 0); h.assign(size_t(T) * n * H, 0); y.assign(size_t(T) * n * N_OUT, 0);
-    fed.assign(size_t(T) * n * 2 * J, 0); da_static.assign(size_t(n) * H, 0);
-    g_in.assign(size_t(N_IN + 1) * H, 0); g_out.assign(size_t(H + 1) * N_OUT, 0); dz.assign(N_OUT, 0);
+template <typename F> using Buf = std::vector<F>;
+
+// GCC vector types: a whole hidden layer (HP values) or output layer (OP) in registers, so the
+// accumulations below are register chains, not stores and reloads of a small array.
+template <typename F, int W> struct Vec { typedef F type __attribute__((vector_size(sizeof(F) * W))); };
+template <typename V, typename F> inline V vload(const F *p) { V v; std::memcpy(&v, p, sizeof(V)); return v; }
+template <typename V, typename F> inline void vstore(F *p, const V &v) { std::memcpy(p, &v, sizeof(V)); }
+
+// One network's parameters in the padded layout: w_in (57, HP), w_out (HP + 1, OP), bias last.
+template <typename F, int HP> struct Params {
+  Buf<F> w_in = Buf<F>(size_t(N_IN + 1) * HP), w_out = Buf<F>(size_t(HP + 1) * OP);
+  void zero() { std::fill(w_in.begin(), w_in.end(), F(0)); std::fill(w_out.begin(), w_out.end(), F(0)); }
+  void load(const F *in, const F *out, int H) {
+    zero();
+    for (int i = 0; i <= N_IN; ++i) std::memcpy(&w_in[size_t(i) * HP], in + size_t(i) * H, sizeof(F) * H);
+    for (int j = 0; j < H; ++j) std::memcpy(&w_out[size_t(j) * OP], out + size_t(j) * N_OUT, sizeof(F) * N_OUT);
+    std::memcpy(&w_out[size_t(HP) * OP], out + size_t(H) * N_OUT, sizeof(F) * N_OUT);
+  }
+  void store(F *in, F *out, int H) const {
+    for (int i = 0; i <= N_IN; ++i) std::memcpy(in + size_t(i) * H, &w_in[size_t(i) * HP], sizeof(F) * H);
+    for (int j = 0; j < H; ++j) std::memcpy(out + size_t(j) * N_OUT, &w_out[size_t(j) * OP], sizeof(F) * N_OUT);
+    std::memcpy(out + size_t(H) * N_OUT, &w_out[size_t(HP) * OP], sizeof(F) * N_OUT);
   }
 };
 
-// One epoch's forward and, if wanted, gradient (into ws.g_in, ws.g_out) for network k.
-// Returns through mse/motor the MSE over the trained outputs and over the motor outputs.
-template <typename F>
-void epoch(const Shared &s, const Arrays<F> &a, int k, Workspace<F> &ws, bool gradient, F &mse, F &motor) {
-  const int H = s.hidden, n0 = s.seq_start[k], N = s.seq_count[k];
-  const F *W_in = a.w_in + size_t(k) * (N_IN + 1) * H, *W_out = a.w_out + size_t(k) * (H + 1) * N_OUT;
-  const F *w_joint = W_in + IN_JOINTS * H, *w_state = W_in + IN_STATE * H, *b_out = W_out + H * N_OUT;
-  // Inputs that do not change over time (words, features, bias): once per sequence.
-  for (int n = 0; n < N; ++n) {
-    const F *x = a.statics + size_t(n0 + n) * (N_IN + 1);
-    F *b = &ws.base[size_t(n) * H];
-    std::fill(b, b + H, F(0));
-    for (int i = 0; i <= N_IN; ++i) {
-      if (x[i] == F(0)) continue;             // one-hot words: most inputs are 0
-      const F xi = x[i], *w = W_in + size_t(i) * H;
-#pragma omp simd
-      for (int j = 0; j < H; ++j) b[j] += xi * w[j];
-    }
+template <typename F, int HP> struct Net {
+  int N = 0, H = 0;
+  Params<F, HP> w, g, m, v;
+  // Per sequence and step (index t * N + n): what the backward pass reads.
+  Buf<F> base, h, fed, y, dz, da, dh, target, mask, rows;
+  Buf<F> w_out_t, w_motor, w_motor_t, w_feedback_t, b_motor;   // derived from w each epoch
+  void size(int n, int hidden) {
+    N = n; H = hidden;
+    base.assign(size_t(N) * HP, 0); h.assign(size_t(T) * N * HP, 0); fed.assign(size_t(T) * N * 2 * MP, 0);
+    y.assign(size_t(T) * N * OP, 0); dz.assign(size_t(T) * N * OP, 0); da.assign(size_t(T) * N * HP, 0);
+    dh.assign(size_t(T) * N * HP, 0); target.assign(size_t(T) * N * OP, 0); mask.assign(size_t(N) * OP, 0);
+    rows.assign(size_t(N) * (T + 1) * MP, 0);
+    w_out_t.assign(size_t(OP) * HP, 0); w_motor.assign(size_t(HP) * MP, 0); w_motor_t.assign(size_t(MP) * HP, 0);
+    w_feedback_t.assign(size_t(HP) * MP, 0); b_motor.assign(MP, 0);
   }
-  double sq_all = 0, sq_motor = 0, n_err = 0, n_motor = 0;
+};
+
+// The network's sequences in the padded layout, once per call: targets over time (the
+// motor targets are the next joint row), masks, joint rows.
+template <typename F, int HP>
+void load_patterns(const Shared &s, const Arrays<F> &a, int k, Net<F, HP> &net) {
+  const int n0 = s.seq_start[k], N = net.N;
   for (int n = 0; n < N; ++n) {
     const F *rows = a.joints + size_t(n0 + n) * (T + 1) * J;
-    const F *target = a.targets + size_t(n0 + n) * N_OUT, *mask = a.mask + size_t(n0 + n) * N_OUT;
-    for (int o = 0; o < N_OUT; ++o) n_err += mask[o];
-    for (int o = OUT_JOINTS; o < OUT_JOINTS + J; ++o) n_motor += mask[o];
-    F state[J], joints[J];
-    for (int i = 0; i < J; ++i) { state[i] = F(0.5); joints[i] = rows[i]; }
+    for (int r = 0; r <= T; ++r)
+      for (int i = 0; i < J; ++i) net.rows[(size_t(n) * (T + 1) + r) * MP + i] = rows[r * J + i];
+    for (int o = 0; o < N_OUT; ++o) net.mask[size_t(n) * OP + o] = a.mask[size_t(n0 + n) * N_OUT + o];
     for (int t = 0; t < T; ++t) {
-      F *fed = &ws.fed[(size_t(t) * N + n) * 2 * J], *h = &ws.h[(size_t(t) * N + n) * H];
-      F *y = &ws.y[(size_t(t) * N + n) * N_OUT];
-      for (int i = 0; i < J; ++i) { fed[i] = joints[i]; fed[J + i] = state[i]; }
-      F z[64];
-      const F *b = &ws.base[size_t(n) * H];
-      for (int j = 0; j < H; ++j) z[j] = b[j];
+      F *d = &net.target[(size_t(t) * N + n) * OP];
+      for (int o = 0; o < N_OUT; ++o) d[o] = a.targets[size_t(n0 + n) * N_OUT + o];
+      for (int i = 0; i < J; ++i) d[OUT_JOINTS + i] = rows[(t + 1) * J + i];
+    }
+  }
+}
+
+template <typename F, int HP>
+void epoch(const Shared &s, const Arrays<F> &a, int k, Net<F, HP> &net, bool gradient, F &mse, F &motor) {
+  const int N = net.N, TN = T * N, n0 = s.seq_start[k];
+  const F *W_in = net.w.w_in.data(), *W_out = net.w.w_out.data(), *b_out = W_out + size_t(HP) * OP;
+  const F *w_joint = W_in + size_t(IN_JOINTS) * HP, *w_state = W_in + size_t(IN_STATE) * HP;
+  for (int j = 0; j < HP; ++j)
+    for (int i = 0; i < MP; ++i) net.w_motor[size_t(j) * MP + i] = i < J ? W_out[size_t(j) * OP + OUT_JOINTS + i] : F(0);
+  // Words, features and bias do not change over time: once per sequence (most inputs are 0).
+  for (int n = 0; n < N; ++n) {
+    const F *x = a.statics + size_t(n0 + n) * (N_IN + 1);
+    F *b = &net.base[size_t(n) * HP];
+    std::fill(b, b + HP, F(0));
+    for (int i = 0; i <= N_IN; ++i) {
+      if (x[i] == F(0)) continue;
+      const F xi = x[i], *w = W_in + size_t(i) * HP;
+#pragma omp simd
+      for (int j = 0; j < HP; ++j) b[j] += xi * w[j];
+    }
+  }
+  // The recursion: hidden units and motor outputs, step by step.
+  using VH = typename Vec<F, HP>::type;
+  using VM = typename Vec<F, MP>::type;
+  for (int i = 0; i < MP; ++i) net.b_motor[i] = i < J ? b_out[OUT_JOINTS + i] : F(0);
+  for (int n = 0; n < N; ++n) {
+    const F *rows = &net.rows[size_t(n) * (T + 1) * MP];
+    alignas(64) F state[MP], joints[MP];
+    for (int i = 0; i < MP; ++i) { state[i] = i < J ? F(0.5) : F(0); joints[i] = rows[i]; }
+    for (int t = 0; t < T; ++t) {
+      const size_t tn = size_t(t) * N + n;
+      F *fed = &net.fed[tn * 2 * MP], *h = &net.h[tn * HP], *y = &net.y[tn * OP];
+      for (int i = 0; i < J; ++i) { fed[i] = joints[i]; fed[MP + i] = state[i]; }
+      // Two independent sums (joints read, state units) halve the dependency chain.
+      VH zj = vload<VH>(&net.base[size_t(n) * HP]), zs = {};
       for (int i = 0; i < J; ++i) {
-        const F xj = joints[i], xs = state[i], *wj = w_joint + size_t(i) * H, *ws_ = w_state + size_t(i) * H;
-#pragma omp simd
-        for (int j = 0; j < H; ++j) z[j] += xj * wj[j] + xs * ws_[j];
+        zj += joints[i] * vload<VH>(w_joint + size_t(i) * HP);
+        zs += state[i] * vload<VH>(w_state + size_t(i) * HP);
       }
+      alignas(64) F z[HP];
+      vstore(z, zj + zs);
 #pragma omp simd
-      for (int j = 0; j < H; ++j) h[j] = logistic(z[j]);
-      F zo[N_OUT];
-      for (int o = 0; o < N_OUT; ++o) zo[o] = b_out[o];
-      for (int j = 0; j < H; ++j) {
-        const F hj = h[j], *w = W_out + size_t(j) * N_OUT;
-#pragma omp simd
-        for (int o = 0; o < N_OUT; ++o) zo[o] += hj * w[o];
+      for (int j = 0; j < HP; ++j) h[j] = logistic(z[j]);
+      VM m0 = vload<VM>(&net.b_motor[0]), m1 = {};
+      for (int j = 0; j < HP; j += 2) {
+        m0 += h[j] * vload<VM>(&net.w_motor[size_t(j) * MP]);
+        m1 += h[j + 1] * vload<VM>(&net.w_motor[size_t(j + 1) * MP]);
       }
+      alignas(64) F zm[MP];
+      vstore(zm, m0 + m1);
+      alignas(64) F ym[MP];
 #pragma omp simd
-      for (int o = 0; o < N_OUT; ++o) y[o] = logistic(zo[o]);
-      for (int o = 0; o < N_OUT; ++o) {
-        const F d = (o >= OUT_JOINTS && o < OUT_JOINTS + J) ? rows[(t + 1) * J + o - OUT_JOINTS] : target[o];
-        const F e = (y[o] - d) * mask[o];
-        sq_all += double(e) * e;
-        if (o >= OUT_JOINTS && o < OUT_JOINTS + J) sq_motor += double(e) * e;
-      }
+      for (int i = 0; i < MP; ++i) ym[i] = logistic(zm[i]);
       for (int i = 0; i < J; ++i) {
-        state[i] = y[OUT_JOINTS + i];
-        joints[i] = s.closed_loop ? state[i] : rows[(t + 1) * J + i];
+        state[i] = ym[i];
+        y[OUT_JOINTS + i] = state[i];
+        joints[i] = s.closed_loop ? state[i] : rows[(t + 1) * MP + i];
       }
     }
   }
+  // Every other output, for all steps at once (the motor outputs are the recursion's own).
+  using VO = typename Vec<F, OP>::type;
+  for (int tn = 0; tn < TN; ++tn) {
+    const F *h = &net.h[size_t(tn) * HP];
+    F *y = &net.y[size_t(tn) * OP];
+    VO acc = vload<VO>(b_out);
+    for (int j = 0; j < HP; ++j) acc += h[j] * vload<VO>(W_out + size_t(j) * OP);
+    alignas(64) F zo[OP];
+    vstore(zo, acc);
+    alignas(64) F motor_out[MP];
+    for (int i = 0; i < J; ++i) motor_out[i] = y[OUT_JOINTS + i];
+#pragma omp simd
+    for (int o = 0; o < OP; ++o) y[o] = logistic(zo[o]);
+    for (int i = 0; i < J; ++i) y[OUT_JOINTS + i] = motor_out[i];
+  }
+  // Errors, and dz = dE/dz at each output's input (without the motor error fed back).
+  double sq_all = 0, sq_motor = 0, n_err = 0, n_motor = 0;
+  for (int n = 0; n < N; ++n) {
+    for (int o = 0; o < N_OUT; ++o) n_err += net.mask[size_t(n) * OP + o];
+    for (int i = 0; i < J; ++i) n_motor += net.mask[size_t(n) * OP + OUT_JOINTS + i];
+  }
+  const F motor_w = s.motor_weighted ? F(s.motor_loss_weight) : F(1);
+  for (int t = 0; t < T; ++t)
+    for (int n = 0; n < N; ++n) {
+      const size_t tn = size_t(t) * N + n;
+      const F *y = &net.y[tn * OP], *d = &net.target[tn * OP], *mk = &net.mask[size_t(n) * OP];
+      F *dz = &net.dz[tn * OP];
+      F sq = 0, sqm = 0;
+#pragma omp simd reduction(+ : sq, sqm)
+      for (int o = 0; o < OP; ++o) {
+        const F e = (y[o] - d[o]) * mk[o];
+        const bool is_motor = o >= OUT_JOINTS && o < OUT_JOINTS + J;
+        sq += e * e;
+        sqm += is_motor ? e * e : F(0);
+        dz[o] = (is_motor ? e * motor_w : e) * y[o] * (F(1) - y[o]);
+      }
+      sq_all += sq;
+      sq_motor += sqm;
+    }
   mse = F(sq_all / std::max(T * n_err, 1.0));
   motor = F(sq_motor / std::max(T * n_motor, 1.0));
   if (!gradient) return;
 
-  // Backward through time. dE/dy = mask (y - d) [x motor_loss_weight on the motor outputs] / N.
-  std::fill(ws.g_in.begin(), ws.g_in.end(), F(0));
-  std::fill(ws.g_out.begin(), ws.g_out.end(), F(0));
-  F *g_in = ws.g_in.data(), *g_out = ws.g_out.data(), *dz = ws.dz.data();
+  // Backward. dh = W_out dz for the local errors, for all steps at once.
+  for (int j = 0; j < HP; ++j) {
+    for (int o = 0; o < OP; ++o) net.w_out_t[size_t(o) * HP + j] = W_out[size_t(j) * OP + o];
+    for (int i = 0; i < MP; ++i) {
+      net.w_motor_t[size_t(i) * HP + j] = i < J ? W_out[size_t(j) * OP + OUT_JOINTS + i] : F(0);
+      // What the motor output at t-1 feeds at t: the state units, and the joints in closed loop.
+      net.w_feedback_t[size_t(j) * MP + i] =
+          i < J ? w_state[size_t(i) * HP + j] + (s.closed_loop ? w_joint[size_t(i) * HP + j] : F(0)) : F(0);
+    }
+  }
+  {
+    int tn = 0;
+    for (; tn + 4 <= TN; tn += 4) {          // four independent chains
+      const F *d0 = &net.dz[size_t(tn) * OP], *d1 = d0 + OP, *d2 = d1 + OP, *d3 = d2 + OP;
+      VH a0 = {}, a1 = {}, a2 = {}, a3 = {};
+      for (int o = 0; o < N_OUT; ++o) {
+        const VH w = vload<VH>(&net.w_out_t[size_t(o) * HP]);
+        a0 += d0[o] * w; a1 += d1[o] * w; a2 += d2[o] * w; a3 += d3[o] * w;
+      }
+      F *out = &net.dh[size_t(tn) * HP];
+      vstore(out, a0); vstore(out + HP, a1); vstore(out + 2 * HP, a2); vstore(out + 3 * HP, a3);
+    }
+    for (; tn < TN; ++tn) {
+      const F *d0 = &net.dz[size_t(tn) * OP];
+      VH a0 = {};
+      for (int o = 0; o < N_OUT; ++o) a0 += d0[o] * vload<VH>(&net.w_out_t[size_t(o) * HP]);
+      vstore(&net.dh[size_t(tn) * HP], a0);
+    }
+  }
+  // Through time: the motor output at t got error back from step t+1.
   for (int n = 0; n < N; ++n) {
-    const F *rows = a.joints + size_t(n0 + n) * (T + 1) * J;
-    const F *target = a.targets + size_t(n0 + n) * N_OUT, *mask = a.mask + size_t(n0 + n) * N_OUT;
-    F *da_sum = &ws.da_static[size_t(n) * H];
-    std::fill(da_sum, da_sum + H, F(0));
-    F g_motor[J] = {0, 0, 0, 0, 0, 0, 0};     // dE/d(motor output at t), from step t+1
+    alignas(64) F g_motor[MP] = {};
     for (int t = T - 1; t >= 0; --t) {
-      const F *fed = &ws.fed[(size_t(t) * N + n) * 2 * J], *h = &ws.h[(size_t(t) * N + n) * H];
-      const F *y = &ws.y[(size_t(t) * N + n) * N_OUT];
-#pragma omp simd
-      for (int o = 0; o < N_OUT; ++o) dz[o] = (y[o] - target[o]) * mask[o];
+      const size_t tn = size_t(t) * N + n;
+      const F *y = &net.y[tn * OP], *h = &net.h[tn * HP];
+      F *dz = &net.dz[tn * OP], *da = &net.da[tn * HP];
+      VH dh = vload<VH>(&net.dh[tn * HP]);
       for (int i = 0; i < J; ++i) {
-        const int o = OUT_JOINTS + i;
-        F e = (y[o] - rows[(t + 1) * J + i]) * mask[o];
-        if (s.motor_weighted) e *= F(s.motor_loss_weight);
-        dz[o] = e + g_motor[i];
+        const F ym = y[OUT_JOINTS + i], dzf = g_motor[i] * ym * (F(1) - ym);
+        dz[OUT_JOINTS + i] += dzf;
+        dh += dzf * vload<VH>(&net.w_motor_t[size_t(i) * HP]);
       }
-#pragma omp simd
-      for (int o = 0; o < N_OUT; ++o) dz[o] *= y[o] * (F(1) - y[o]);
-      F da[64];
-      for (int j = 0; j < H; ++j) {
-        const F hj = h[j], *w = W_out + size_t(j) * N_OUT;
-        F *g = g_out + size_t(j) * N_OUT;
-        F dh = 0;
-#pragma omp simd reduction(+ : dh)
-        for (int o = 0; o < N_OUT; ++o) { dh += w[o] * dz[o]; g[o] += hj * dz[o]; }
-        da[j] = dh * hj * (F(1) - hj);
-      }
-#pragma omp simd
-      for (int o = 0; o < N_OUT; ++o) g_out[size_t(H) * N_OUT + o] += dz[o];
-#pragma omp simd
-      for (int j = 0; j < H; ++j) da_sum[j] += da[j];
-      for (int i = 0; i < J; ++i) {
-        F *gj = g_in + size_t(IN_JOINTS + i) * H, *gs = g_in + size_t(IN_STATE + i) * H;
-        const F xj = fed[i], xs = fed[J + i];
-#pragma omp simd
-        for (int j = 0; j < H; ++j) { gj[j] += xj * da[j]; gs[j] += xs * da[j]; }
-      }
-      // The motor output at t-1 fed this step's state units (and, in closed loop, its joints).
-      for (int i = 0; i < J; ++i) {
-        F g = 0;
-        if (t > 0 && !s.classic) {
-          const F *wj = w_joint + size_t(i) * H, *ws_ = w_state + size_t(i) * H;
-          if (s.closed_loop) {
-#pragma omp simd reduction(+ : g)
-            for (int j = 0; j < H; ++j) g += da[j] * (ws_[j] + wj[j]);
-          } else {
-#pragma omp simd reduction(+ : g)
-            for (int j = 0; j < H; ++j) g += da[j] * ws_[j];
-          }
+      const VH hv = vload<VH>(h);
+      vstore(da, dh * hv * (F(1) - hv));
+      VM g0 = {}, g1 = {};
+      if (t > 0 && !s.classic)
+        for (int j = 0; j < HP; j += 2) {
+          g0 += da[j] * vload<VM>(&net.w_feedback_t[size_t(j) * MP]);
+          g1 += da[j + 1] * vload<VM>(&net.w_feedback_t[size_t(j + 1) * MP]);
         }
-        g_motor[i] = g;
-      }
+      vstore(g_motor, g0 + g1);
+    }
+  }
+  // The weight gradients: sums over all steps and sequences of input x error.
+  net.g.zero();
+  F *g_in = net.g.w_in.data(), *g_out = net.g.w_out.data();
+  // g_out = sum over steps of h^T dz, four hidden rows at a time (16 accumulators in registers).
+  for (int j0 = 0; j0 < HP; j0 += 4) {
+    VO a0 = {}, a1 = {}, a2 = {}, a3 = {}, ab = {};
+    for (int tn = 0; tn < TN; ++tn) {
+      const F *h = &net.h[size_t(tn) * HP + j0];
+      const VO d = vload<VO>(&net.dz[size_t(tn) * OP]);
+      a0 += h[0] * d; a1 += h[1] * d; a2 += h[2] * d; a3 += h[3] * d;
+      if (j0 == 0) ab += d;
+    }
+    vstore(g_out + size_t(j0) * OP, a0); vstore(g_out + size_t(j0 + 1) * OP, a1);
+    vstore(g_out + size_t(j0 + 2) * OP, a2); vstore(g_out + size_t(j0 + 3) * OP, a3);
+    if (j0 == 0) vstore(g_out + size_t(HP) * OP, ab);
+  }
+  // The fed-back inputs' rows: sum over steps of (joints read, state) x da.
+  {
+    VH gj[J] = {}, gs[J] = {};
+    for (int tn = 0; tn < TN; ++tn) {
+      const F *fed = &net.fed[size_t(tn) * 2 * MP];
+      const VH da = vload<VH>(&net.da[size_t(tn) * HP]);
+      for (int i = 0; i < J; ++i) { gj[i] += fed[i] * da; gs[i] += fed[MP + i] * da; }
+    }
+    for (int i = 0; i < J; ++i) {
+      vstore(g_in + size_t(IN_JOINTS + i) * HP, vload<VH>(g_in + size_t(IN_JOINTS + i) * HP) + gj[i]);
+      vstore(g_in + size_t(IN_STATE + i) * HP, vload<VH>(g_in + size_t(IN_STATE + i) * HP) + gs[i]);
+    }
+  }
+  for (int n = 0; n < N; ++n) {
+    alignas(64) F da_sum[HP] = {};
+    for (int t = 0; t < T; ++t) {
+      const F *da = &net.da[(size_t(t) * N + n) * HP];
+#pragma omp simd
+      for (int j = 0; j < HP; ++j) da_sum[j] += da[j];
     }
     const F *x = a.statics + size_t(n0 + n) * (N_IN + 1);
     for (int i = 0; i <= N_IN; ++i) {
       if (x[i] == F(0)) continue;
-      F *g = g_in + size_t(i) * H;
+      F *g = g_in + size_t(i) * HP;
       const F xi = x[i];
 #pragma omp simd
-      for (int j = 0; j < H; ++j) g[j] += xi * da_sum[j];
+      for (int j = 0; j < HP; ++j) g[j] += xi * da_sum[j];
     }
   }
+  // Padded hidden units (h = 0.5, no weights out) and padded outputs carry no gradient.
   const F inv_n = F(1) / F(N);
-  for (auto &g : ws.g_in) g *= inv_n;
-  for (auto &g : ws.g_out) g *= inv_n;
+  for (int j = 0; j <= HP; ++j)
+    for (int o = 0; o < OP; ++o) {
+      F &g = g_out[size_t(j) * OP + o];
+      g = ((j < net.H || j == HP) && o < N_OUT) ? g * inv_n : F(0);
+    }
+  for (int i = 0; i <= N_IN; ++i)
+    for (int j = 0; j < HP; ++j) {
+      F &g = g_in[size_t(i) * HP + j];
+      g = j < net.H ? g * inv_n : F(0);
+    }
 }
 
-template <typename F>
-void update(const Shared &s, const Arrays<F> &a, int k, Workspace<F> &ws, int epoch_index) {
-  const int H = s.hidden;
-  const size_t n_in = size_t(N_IN + 1) * H, n_out = size_t(H + 1) * N_OUT;
+template <typename F, int HP>
+void update(const Shared &s, int k, Net<F, HP> &net, int epoch_index) {
   const F lr = F(s.learning_rate[k]), mom = F(s.momentum[k]);
-  F *w[2] = {a.w_in + k * n_in, a.w_out + k * n_out}, *m[2] = {a.m_in + k * n_in, a.m_out + k * n_out};
-  F *v[2] = {a.v_in + k * n_in, a.v_out + k * n_out};
-  const F *g[2] = {ws.g_in.data(), ws.g_out.data()};
-  const size_t len[2] = {n_in, n_out};
-  if (!s.adam) {                                // v = momentum v - lr g; w += v
-    for (int p = 0; p < 2; ++p)
+  Buf<F> *w[2] = {&net.w.w_in, &net.w.w_out}, *g[2] = {&net.g.w_in, &net.g.w_out};
+  Buf<F> *m[2] = {&net.m.w_in, &net.m.w_out}, *v[2] = {&net.v.w_in, &net.v.w_out};
+  for (int p = 0; p < 2; ++p) {
+    F *wp = w[p]->data(), *mp = m[p]->data(), *vp = v[p]->data();
+    const F *gp = g[p]->data();
+    const size_t len = w[p]->size();
+    if (!s.adam) {                              // v = momentum v - lr g; w += v
 #pragma omp simd
-      for (size_t i = 0; i < len[p]; ++i) { m[p][i] = mom * m[p][i] - lr * g[p][i]; w[p][i] += m[p][i]; }
-    return;
-  }
-  const F b1 = F(s.beta1), b2 = F(s.beta2), eps = F(s.eps);
-  const F c1 = F(1) / F(1 - std::pow(s.beta1, epoch_index + 1)), c2 = F(1) / F(1 - std::pow(s.beta2, epoch_index + 1));
-  for (int p = 0; p < 2; ++p)
-#pragma omp simd
-    for (size_t i = 0; i < len[p]; ++i) {
-      m[p][i] = b1 * m[p][i] + (F(1) - b1) * g[p][i];
-      v[p][i] = b2 * v[p][i] + (F(1) - b2) * g[p][i] * g[p][i];
-      w[p][i] -= lr * (m[p][i] * c1) / (std::sqrt(v[p][i] * c2) + eps);
+      for (size_t i = 0; i < len; ++i) { mp[i] = mom * mp[i] - lr * gp[i]; wp[i] += mp[i]; }
+      continue;
     }
+    const F b1 = F(s.beta1), b2 = F(s.beta2), eps = F(s.eps);
+    const F c1 = F(1) / F(1 - std::pow(s.beta1, epoch_index + 1)), c2 = F(1) / F(1 - std::pow(s.beta2, epoch_index + 1));
+#pragma omp simd
+    for (size_t i = 0; i < len; ++i) {
+      mp[i] = b1 * mp[i] + (F(1) - b1) * gp[i];
+      vp[i] = b2 * vp[i] + (F(1) - b2) * gp[i] * gp[i];
+      wp[i] -= lr * (mp[i] * c1) / (std::sqrt(vp[i] * c2) + eps);
+    }
+  }
 }
 
 // Algorithm 5.1 for epochs [epoch_begin, epoch_end) of every still-active network: the same
 // order as trainer.train_stage (error, curve, stop test, then gradient and update).
-template <typename F> void train(const Shared &s, const Arrays<F> &a, int threads) {
+template <typename F, int HP> void train(const Shared &s, const Arrays<F> &a, int threads) {
 #pragma omp parallel num_threads(threads)
   {
     _mm_setcsr(_mm_getcsr() | 0x8040);        // flush denormals (saturated units make them, 100x slower)
-    Workspace<F> ws;
+    Net<F, HP> net;
+    const int H = s.hidden;
+    const size_t n_in = size_t(N_IN + 1) * H, n_out = size_t(H + 1) * N_OUT;
 #pragma omp for schedule(dynamic, 1)
     for (int k = 0; k < s.n_networks; ++k) {
       if (!a.active[k]) continue;
-      ws.size(s.seq_count[k], s.hidden);
+      net.size(s.seq_count[k], H);
+      load_patterns(s, a, k, net);
+      net.w.load(a.w_in + k * n_in, a.w_out + k * n_out, H);
+      net.m.load(a.m_in + k * n_in, a.m_out + k * n_out, H);
+      net.v.load(a.v_in + k * n_in, a.v_out + k * n_out, H);
       for (int e = s.epoch_begin; e < s.epoch_end && a.active[k]; ++e) {
         F mse, motor;
-        const bool last = e == s.max_epochs;
-        epoch(s, a, k, ws, true, mse, motor);
+        epoch(s, a, k, net, true, mse, motor);
         if (e == 0) a.mse_start[k] = mse;
         a.mse_end[k] = mse;
         a.motor_end[k] = motor;
         bool done = mse <= F(s.mse_threshold[k]);
         if (s.motor_threshold[k] >= 0) done = done && motor <= F(s.motor_threshold[k]);
         if (done) { a.converged[k] = 1; a.epochs[k] = e; }
-        if (done || last) a.active[k] = 0;
+        if (done || e == s.max_epochs) a.active[k] = 0;
         // The curve holds every network's MSE each curve_every epochs, frozen ones included.
         if (e % s.curve_every == 0) a.curve[size_t(e / s.curve_every) * s.n_networks + k] = mse;
-        if (!a.active[k]) {                       // fill the rest of the curve with the frozen MSE
+        if (!a.active[k]) {
           for (int r = e / s.curve_every + 1; r < s.curve_rows; ++r) a.curve[size_t(r) * s.n_networks + k] = mse;
           break;
         }
-        update(s, a, k, ws, e);
+        update(s, k, net, e);
       }
+      net.w.store(a.w_in + k * n_in, a.w_out + k * n_out, H);
+      net.m.store(a.m_in + k * n_in, a.m_out + k * n_out, H);
+      net.v.store(a.v_in + k * n_in, a.v_out + k * n_out, H);
     }
   }
+}
+
+template <typename F> void train_any(const Shared &s, const Arrays<F> &a, int threads) {
+  if (s.hidden <= 16) train<F, 16>(s, a, threads);
+  else if (s.hidden <= 32) train<F, 32>(s, a, threads);
+  else train<F, 64>(s, a, threads);
 }
 
 }  // namespace
 
 extern "C" {
-int fused_abi_version() { return 1; }
+int fused_abi_version() { return 2; }
+int fused_max_hidden() { return 64; }
+int fused_layout_n_in() { return N_IN; }     // fused.py checks the build against the layout
+int fused_layout_n_out() { return N_OUT; }
 
 #define ENTRY(NAME, F)                                                                                   \
   void NAME(const Shared *s, const F *statics, const F *joints, const F *targets, const F *mask, F *w_in, \
@@ -258,7 +419,7 @@ int fused_abi_version() { return 1; }
             int32_t *epochs, F *mse_start, F *mse_end, F *motor_end, F *curve, int threads) {             \
     Arrays<F> a{statics, joints, targets, mask, w_in, w_out, m_in, m_out, v_in, v_out,                   \
                 active, converged, epochs, mse_start, mse_end, motor_end, curve};                        \
-    train<F>(*s, a, threads);                                                                            \
+    train_any<F>(*s, a, threads);                                                                        \
   }
 ENTRY(fused_train_f32, float)
 ENTRY(fused_train_f64, double)

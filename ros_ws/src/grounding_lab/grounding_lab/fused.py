@@ -25,7 +25,7 @@ import numpy as np
 
 SOURCE = Path(__file__).with_name("fused.cpp")
 FLAGS = ["-O3", "-march=native", "-ffast-math", "-fopenmp", "-shared", "-fPIC", "-std=c++17"]
-ABI = 1
+ABI = 2
 
 
 class FusedUnavailable(RuntimeError):
@@ -40,15 +40,29 @@ def _cpu_signature():
     return flags
 
 
-def library_path():
-    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode() + _cpu_signature().encode()).hexdigest()[:16]
+def layout_flags(layout=None):
+    """-D flags giving fused.cpp the network's sizes (data.Layout; default: the default lexicon's)."""
+    from .data import STEPS, default_layout
+    lay = layout or default_layout()
+    # fused.cpp holds a padded output / motor layer in one GCC vector type: a power of two.
+    pad = lambda n, least: max(least, 1 << (n - 1).bit_length())
+    sizes = {"N_IN": lay.n_in, "N_OUT": lay.n_out, "STEPS": STEPS, "JOINTS": lay.n_joint,
+             "IN_JOINTS": lay.in_joints.start, "IN_STATE": lay.in_state.start, "OUT_JOINTS": lay.out_joints.start,
+             "OUT_PADDED": pad(lay.n_out, 64), "JOINTS_PADDED": pad(lay.n_joint, 8)}
+    return [f"-DLAYOUT_{k}={v}" for k, v in sizes.items()]
+
+
+def library_path(layout=None):
+    flags = FLAGS + layout_flags(layout)
+    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(flags).encode() + _cpu_signature().encode()).hexdigest()[:16]
     cache = Path(os.environ.get("GROUNDING_LAB_CACHE", Path.home() / ".cache" / "grounding_lab"))
     return cache / f"fused-{key}.so"
 
 
-def build():
-    """Compile fused.cpp unless a build for this source, these flags and this CPU exists."""
-    path = library_path()
+def build(layout=None):
+    """Compile fused.cpp for this layout unless a build for this source, these flags and
+    this CPU exists (one library per lexicon layout)."""
+    path = library_path(layout)
     if path.is_file():
         return path
     compiler = os.environ.get("CXX", "g++")
@@ -57,7 +71,8 @@ def build():
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".so", delete=False) as tmp:
         tmp_path = Path(tmp.name)
-    r = subprocess.run([compiler, *FLAGS, "-o", str(tmp_path), str(SOURCE)], capture_output=True, text=True)
+    r = subprocess.run([compiler, *FLAGS, *layout_flags(layout), "-o", str(tmp_path), str(SOURCE)],
+                       capture_output=True, text=True)
     if r.returncode != 0:
         tmp_path.unlink(missing_ok=True)
         raise FusedUnavailable(f"building {SOURCE.name} failed:\n{r.stderr[-2000:]}")
@@ -65,22 +80,29 @@ def build():
     return path
 
 
-_lib = None
+_libs = {}
 
 
-def library():
-    global _lib
-    if _lib is None:
-        lib = ctypes.CDLL(str(build()))
+def library(layout=None):
+    path = library_path(layout)
+    if path not in _libs:
+        lib = ctypes.CDLL(str(build(layout)))
         if lib.fused_abi_version() != ABI:
-            raise FusedUnavailable(f"{library_path()} has ABI {lib.fused_abi_version()}, expected {ABI}")
-        _lib = lib
-    return _lib
+            raise FusedUnavailable(f"{path} has ABI {lib.fused_abi_version()}, expected {ABI}")
+        lay = layout
+        if lay is None:
+            from .data import default_layout
+            lay = default_layout()
+        if (lib.fused_layout_n_in(), lib.fused_layout_n_out()) != (lay.n_in, lay.n_out):
+            raise FusedUnavailable(f"{path} was built for {lib.fused_layout_n_in()} inputs and "
+                                   f"{lib.fused_layout_n_out()} outputs, not this layout's {lay.n_in}, {lay.n_out}")
+        _libs[path] = lib
+    return _libs[path]
 
 
-def available():
+def available(layout=None):
     try:
-        library()
+        library(layout)
         return True
     except (FusedUnavailable, OSError):
         return False
@@ -106,13 +128,15 @@ def _ptr(a):
 class Batch:
     """The state of K networks under training: weights, optimiser moments, stopping flags.
 
-    statics (Ntot, 57), joints (Ntot, 13, 7), targets, mask (Ntot, 49): every group's
+    statics (Ntot, n_in + 1), joints (Ntot, 13, J), targets, mask (Ntot, n_out): every group's
     sequences, concatenated; network k trains on rows seq_start[k] : seq_start[k] + seq_count[k].
+    layout: the lexicon's data.Layout the library is built for (default: the default lexicon's).
     Per-network arrays (K,): learning_rate, momentum, mse_threshold, motor_threshold (< 0: none).
     """
 
     def __init__(self, w_in, w_out, statics, joints, targets, mask, seq_start, seq_count, config,
-                 learning_rate, momentum, mse_threshold, motor_threshold, max_epochs, curve_every):
+                 learning_rate, momentum, mse_threshold, motor_threshold, max_epochs, curve_every, layout=None):
+        self.layout = layout
         self.dtype = np.dtype(w_in.dtype)
         if self.dtype not in (np.float32, np.float64):
             raise ValueError(f"fused trainer runs float32 or float64, not {self.dtype}")
@@ -122,6 +146,12 @@ class Batch:
         if H > 64:
             raise ValueError(f"fused trainer supports up to 64 hidden units, not {H}")
         self.statics, self.joints, self.targets, self.mask = arr(statics), arr(joints), arr(targets), arr(mask)
+        from .data import default_layout
+        lay = layout or default_layout()
+        if self.statics.shape[1] != lay.n_in + 1 or self.targets.shape[1] != lay.n_out or \
+                self.w_in.shape[1] != lay.n_in + 1 or self.w_out.shape[2] != lay.n_out:
+            raise ValueError(f"patterns/weights ({self.statics.shape[1]} inputs, {self.targets.shape[1]} outputs) "
+                             f"do not fit the layout ({lay.n_in} + bias, {lay.n_out})")
         self.seq_start, self.seq_count = arr(seq_start, np.int32), arr(seq_count, np.int32)
         self.m_in, self.m_out = np.zeros_like(self.w_in), np.zeros_like(self.w_out)
         self.v_in, self.v_out = np.zeros_like(self.w_in), np.zeros_like(self.w_out)
@@ -147,7 +177,8 @@ class Batch:
         only evaluates). Returns the number of epochs advanced."""
         end = min(self.epoch + epochs, self.max_epochs + 1)
         self.shared.epoch_begin, self.shared.epoch_end = self.epoch, end
-        fn = library().fused_train_f32 if self.dtype == np.float32 else library().fused_train_f64
+        lib = library(self.layout)
+        fn = lib.fused_train_f32 if self.dtype == np.float32 else lib.fused_train_f64
         fn(ctypes.byref(self.shared), _ptr(self.statics), _ptr(self.joints), _ptr(self.targets), _ptr(self.mask),
            _ptr(self.w_in), _ptr(self.w_out), _ptr(self.m_in), _ptr(self.m_out), _ptr(self.v_in), _ptr(self.v_out),
            _ptr(self.active), _ptr(self.converged), _ptr(self.epochs), _ptr(self.mse_start), _ptr(self.mse_end),
