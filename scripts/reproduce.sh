@@ -50,8 +50,7 @@ default_run="$(python -m grounding_lab.evidence --out "$out" --part default-run)
 for preset in default paper; do
   run="$out/runs/$preset"
   [[ "$preset" == default ]] && run="$default_run"
-  echo "== $preset: evaluating (figures, report)"
-  grounding_evaluate "$run"
+  # each part evaluated its trained run (grounding_evaluate's figures and report) already
   mkdir -p "$out/$preset"
   cp "$run"/report.md "$run"/evaluation.json "$run"/metrics.json "$run"/*.png "$out/$preset/"
 done

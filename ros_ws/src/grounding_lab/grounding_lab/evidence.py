@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import claims, measures, nulls, stats
+from . import claims, evaluate, measures, nulls, stats
 from .config import get_preset
 from .data import Layout, load_dataset
 from .evaluate import Run
@@ -62,6 +62,8 @@ def train_with_nulls(name, config, dataset, runs, log, shuffled=True):
     t0 = time.perf_counter()
     m = train_run(config, runs / name, dataset=dataset, show_progress=False)
     log(f"{name}: trained {config.seeds} seeds in {m['train_seconds']:.0f} s, shipped seed {m['best_seed']}")
+    evaluate.evaluate(runs / name)          # the run's figures and report (grounding_evaluate), before the nulls
+    log(f"{name}: evaluated (figures, report)")
     trained, untrained, stage1 = null_runs(runs / name, dataset)
     measured = {"trained": measures.per_seed(trained), "untrained": measures.per_seed(untrained),
                 "stage_I_only": measures.per_seed(stage1)}
