@@ -37,15 +37,17 @@ def test_gradient_matches_finite_differences(data_path, closed_loop):
     g_in, g_out = bptt.backward(w_in, w_out, pats.static, r, bptt.output_error(r, targets, mask))
     eps = 1e-6
     # Every input group (action word, joints, object word, feature, state, bias) and output group.
-    for w, g, idx in [(w_in, g_in, i) for i in [(0, 0, 0), (1, 15, 3), (0, 25, 7), (1, 40, 12), (0, 52, 5), (1, 56, 2)]] + \
-                     [(w_out, g_out, i) for i in [(0, 0, 0), (1, 3, 20), (0, 7, 28), (1, 12, 45), (0, 13, 30)]]:
+    in_points = [(0, 0, 0), (1, 15, 3), (0, 25, 7), (1, 40, 12), (0, 52, 5), (1, 56, 2)]
+    out_points = [(0, 0, 0), (1, 3, 20), (0, 7, 28), (1, 12, 45), (0, 13, 30)]
+    for w, g, idx in [(w_in, g_in, i) for i in in_points] + [(w_out, g_out, i) for i in out_points]:
         wp, wm = w.clone(), w.clone()
         wp[idx] += eps
         wm[idx] -= eps
         args_p = (wp, w_out) if w is w_in else (w_in, wp)
         args_m = (wm, w_out) if w is w_in else (w_in, wm)
         numeric = (loss(*args_p) - loss(*args_m)) / (2 * eps)
-        assert g[idx].item() == pytest.approx(numeric, rel=1e-5, abs=3e-8), idx   # 3e-8: round-off of the difference quotient
+        # abs 3e-8: the round-off of the difference quotient
+        assert g[idx].item() == pytest.approx(numeric, rel=1e-5, abs=3e-8), idx
 
 
 @pytest.mark.parametrize("engine", ["torch", "fused"])

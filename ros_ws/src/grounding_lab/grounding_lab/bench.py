@@ -127,7 +127,8 @@ def gradient_part(dataset, config, lower, upper, reps, compile_too):
                 compiled(a, b).backward()
                 return a.grad, b.grad
             _, compile_s, _ = timed(compiled_grad)
-            out["torch_compile_ms"], out["torch_compile_first_call_s"] = per_call_ms(compiled_grad, reps), round(compile_s, 1)
+            out["torch_compile_ms"] = per_call_ms(compiled_grad, reps)
+            out["torch_compile_first_call_s"] = round(compile_s, 1)
         except Exception as err:   # inductor needs a working C++ toolchain; say why it did not run
             out["torch_compile_error"] = f"{type(err).__name__}: {str(err)[:200]}"
     if fused.available():

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+
 from icub_sim.lexicon import lexicon_digest
 
 from . import numpy_net

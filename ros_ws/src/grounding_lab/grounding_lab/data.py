@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from icub_sim.normalisation import NormalisationRange
 
 STEPS = 12                     # network time steps per sequence (the dataset contract's `steps`)

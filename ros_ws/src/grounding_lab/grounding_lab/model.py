@@ -30,7 +30,8 @@ def rollout(w_in, w_out, static, joint_rows, closed_loop, noise=None, classic=Fa
     """S seeds x N sequences for STEPS steps -> (outputs (T, S, N, n_out), hidden (T, S, N, H)).
 
     w_in (S, n_in+1, H), w_out (S, H+1, n_out); static (N, n_in+1): words, features, bias (joints
-    and state 0); joint_rows (N, 13, J) normalised; layout: data.Layout (default lexicon's). Teacher forcing reads row t at step t; closed
+    and state 0); joint_rows (N, 13, J) normalised; layout: data.Layout (default lexicon's).
+    Teacher forcing reads row t at step t; closed
     loop reads row 0, then its own motor output. noise (T, S, N, 7) is added to the joints
     read. classic: the fed-back units are plain inputs (Jordan's original training), so no
     gradient flows back through them; otherwise the gradient runs through all 12 steps.

@@ -55,8 +55,9 @@ class ExportedNet:
     def layout(self) -> Layout:
         """The layout of the lexicon it was trained on: its words, its joints, and the feature
         width that the input rows leave (the export stores no separate number for it)."""
-        J, A, O = len(self.lower), len(self.action_words), len(self.object_words)
-        return Layout(self.action_words, self.object_words, self.w_in.shape[0] - 1 - A - O - 2 * J, J)
+        n_joint, n_action, n_object = len(self.lower), len(self.action_words), len(self.object_words)
+        n_feature = self.w_in.shape[0] - 1 - n_action - n_object - 2 * n_joint
+        return Layout(self.action_words, self.object_words, n_feature, n_joint)
 
 
 def weights_path(checkpoint_path) -> Path:

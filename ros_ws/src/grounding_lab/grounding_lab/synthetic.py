@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+
 from icub_sim.features import feature_table
 from icub_sim.lexicon import lexicon_digest, parse_lexicon
 

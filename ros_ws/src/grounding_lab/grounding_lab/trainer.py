@@ -170,7 +170,8 @@ def _train_torch(w_in, w_out, patterns, config, noise_gen, progress, max_epochs,
     for epoch in range(max_epochs + 1):
         noise = None
         if config.proprio_noise > 0:
-            noise = (torch.randn(STEPS, S, N, layout.n_joint, generator=noise_gen, dtype=dtype) * config.proprio_noise).to(device)
+            noise = torch.randn(STEPS, S, N, layout.n_joint, generator=noise_gen, dtype=dtype)
+            noise = (noise * config.proprio_noise).to(device)
         rollout = bptt.forward(w_in, w_out, static, joints, config.closed_loop_training, noise, layout)
         diff = bptt.output_error(rollout, targets, mask)
         _, mse_all, mse_motor = bptt.errors(diff, mask, layout)

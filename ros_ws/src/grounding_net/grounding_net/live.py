@@ -11,10 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from grounding_lab import dtw, numpy_net
 from grounding_lab.data import STEPS, normalisation_range, one_hot
-from icub_sim.features import SIZE_INDEX
 from grounding_lab.numpy_net import CheckpointError  # noqa: F401  (the node reports it)
+from icub_sim.features import SIZE_INDEX
+
 from .verbal_command import VerbalCommand
 
 GRIP_FOR_SIZE = {True: 'power', False: 'precision'}  # paper Sect. 4.2.2: big tools, power grasp
