@@ -177,7 +177,7 @@ def parse_lexicon(raw: dict, source: str = '<lexicon>') -> Lexicon:
 
 def check_rules(tools, actions, abstract_words, shapes, source: str) -> None:
     """The rules a syntactically valid lexicon must keep (RULES), in a fixed order."""
-    from .features import SHAPE_SLICE      # features imports this module: import it late
+    from .features import SHAPE_SLICE  # features imports this module: import it late
     capacity = SHAPE_SLICE.stop - SHAPE_SLICE.start
     if len(shapes) > capacity:
         raise rule_error(source, 'too_many_shapes', f'{len(shapes)} shapes, the feature encoding has {capacity}')

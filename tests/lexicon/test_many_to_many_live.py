@@ -6,11 +6,11 @@ config/graph.yaml)."""
 import numpy as np
 import pytest
 import yaml
+from livegraph import LiveGraph
+from rosgraph import ROOT
 
 from grounding_lab import checkpoint as checkpoint_io
 from grounding_lab.data import load_dataset
-from livegraph import LiveGraph
-from rosgraph import ROOT
 
 pytestmark = pytest.mark.graph
 MODEL_PARAMS = ROOT / 'config' / 'many_to_many.yaml'

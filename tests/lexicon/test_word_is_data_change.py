@@ -4,15 +4,14 @@ target) and a new abstract word (STRIKE, grounded on the existing HIT and POUND 
 then make_dataset, train (short), evaluate and the live graph, with no code edit."""
 import copy
 import json
-import os
 import subprocess
 
 import pytest
 import yaml
+from livegraph import LiveGraph
 
 from grounding_lab.data import Layout, load_dataset
 from icub_sim.lexicon import load_lexicon, repo_root
-from livegraph import LiveGraph
 
 ROOT = repo_root()
 EXTENSION = json.loads((ROOT / 'tests' / 'lexicon' / 'extension.json').read_text())

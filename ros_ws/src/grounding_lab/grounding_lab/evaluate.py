@@ -128,11 +128,13 @@ def incompatible_trials(run, test):
     seqs, seen, word = [], [], []
     for a in run.actions:
         tool = run.tool_of[a]
+        # Only actions of another tool conflict with the seen one (in a many-to-many lexicon
+        # the KNIFE's SLICE is as compatible with the KNIFE as its CHOP).
         if test == "verb":
-            others = [(v, tool, v) for v in run.actions if v != a]
+            others = [(v, tool, v) for v in run.actions if run.tool_of[v] != tool]
         else:
             verb = a if test == "noun" else run.parent_of[a]
-            others = [(verb, run.tool_of[b], b) for b in run.actions if b != a]
+            others = [(verb, run.tool_of[b], b) for b in run.actions if run.tool_of[b] != tool]
         for verb, obj, word_action in others:
             seqs.append(run.command(verb, obj, tool, a))
             seen.append(run.actions.index(a))

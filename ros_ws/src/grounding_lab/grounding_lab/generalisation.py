@@ -26,7 +26,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +36,8 @@ from .config import get_preset
 from .data import load_dataset, normalisation_limits, stage_sequences
 from .evaluate import Run
 from .patterns import build_patterns
-from .trainer import train_networks
 from .train import train_run
+from .trainer import train_networks
 
 QUICK = {"seeds": 3, "max_epochs": 300}
 

@@ -29,8 +29,8 @@ from . import fused, measures, stats
 from .config import get_preset
 from .data import Layout, normalisation_limits, stage_sequences
 from .evaluate import Run
-from .synthetic import make_dataset
 from .stages import train_stages
+from .synthetic import make_dataset
 from .trainer import seed_list
 
 SIZES = (12, 24, 48)

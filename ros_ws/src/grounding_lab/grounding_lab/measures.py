@@ -12,6 +12,7 @@ from icub_sim.lexicon import load_lexicon
 from . import scoring
 from .evaluate import CLUSTER_STEPS, compatible_sequences, incompatible_trials, simulate
 
+
 def chance(lexicon):
     """A trajectory nearest its own target among all the lexicon's actions, by chance."""
     return 1 / len(lexicon["actions"])
@@ -50,7 +51,7 @@ def conflict_trials(run, abstract=False):
     for a in run.actions:
         tool = run.tool_of[a]
         for b in run.actions:
-            if b == a:
+            if run.tool_of[b] == tool:     # the seen tool's own actions do not conflict with it
                 continue
             verb = run.parent_of[b] if abstract else b
             seqs.append(run.command(verb, run.tool_of[b], tool, a))

@@ -11,6 +11,14 @@ def ci(d):
 
 def write_report(run, r, path):
     c = run.config
+    # counts from the run's lexicon (the paper's: 12 targets, 6 per class, 12 + 12 commands)
+    n_all = len(run.names)
+    n_class = "/".join(sorted({str(sum(run.iterative_of[a] == it for a in run.names)) for it in (True, False)}))
+    n2 = len([s for s in run.dataset["sequences"] if s["stage"] == 2])
+    n3 = n2 + len([s for s in run.dataset["sequences"] if s["stage"] == 3])
+    f4_rows = {k: len(r["fig4"][k]["rows"]) for k in ("iterative", "non_iterative")}
+    f7_rows = {k: len(r["fig7"][k]["rows"]) for k in ("iterative", "non_iterative")}
+    trials = next(iter(r["incompatible"].values()))["trials_per_seed"]
     L = [f"# Grounding network evaluation: `{r['run']}`", "",
          f"Preset **{r['preset']}**, {r['seeds']} seeds, data `{r['data']}`"
          + (" (**synthetic** stand-in data)" if r["synthetic_data"] else "") + f", shipped seed {r['best_seed']} (lowest stage III training MSE; no figure below uses it).", "",
@@ -21,32 +29,34 @@ def write_report(run, r, path):
          f"stop at MSE <= {c.mse_threshold}" + (f" and motor MSE <= {c.motor_mse_threshold}" if c.motor_mse_threshold else "")
          + f" or {c.max_epochs} epochs, stage sets {c.stage_sets}, USE/MAKE word target `{c.abstract_word_target}`.", "",
          f"DTW: {r['dtw']}. \"Nearest-target accuracy\": the command's produced trajectory is nearest by DTW to its "
-         "own action's recorded trajectory both among the 6 of its class and among all 12.", "",
+         f"own action's recorded trajectory both among the {n_class} of its class and among all {n_all}.", "",
          "## Convergence (Algorithm 5.1)", "", "| stage | seeds converged | epochs median [min, max] | MSE end (median) | motor MSE end |",
          "|---|---|---|---|---|"]
     for s, v in r["convergence"].items():
         L.append(f"| {s} | {v['seeds_converged']}/{v['seeds']} | {v['epochs_median']:.0f} [{v['epochs_min']}, {v['epochs_max']}] "
                  f"| {v['mse_end_median']:.2e} | {v['motor_mse_end_median']:.2e} |")
     L += ["", f"![convergence]({r['convergence_figure']})", "", "## Sensorimotor mapping (Figs. 4 and 7)", "",
-          "| after | loop | among class | among all 12 | both | commands failing in some seed |", "|---|---|---|---|---|---|"]
+          f"| after | loop | among class | among all {n_all} | both | commands failing in some seed |", "|---|---|---|---|---|---|"]
     for stage in ("after_II", "after_III"):
         for mode in ("open_loop", "closed_loop"):
             a = r["accuracy"][stage][mode]
             L.append(f"| {stage[6:]} | {mode.replace('_', '-')} | {pct(a['among_class'])} | {pct(a['among_all'])} | "
                      f"{pct(a['both'])} | {', '.join(a['failures']) or '-'} |")
     a2, a3 = r["accuracy"]["after_II"]["closed_loop"], r["accuracy"]["after_III"]["closed_loop"]
-    L += ["", f"After stage II, 12 commands (\"CHOP KNIFE\"...); after stage III, 24 (stage II's and \"USE KNIFE\"...). "
-          f"Stage II commands alone after stage III: {pct(r['accuracy']['after_III']['stage_II_commands_after_III'])} (among all 12).",
+    L += ["", f"After stage II, {n2} commands (\"CHOP KNIFE\"...); after stage III, {n3} (stage II's and \"USE KNIFE\"...). "
+          f"Stage II commands alone after stage III: {pct(r['accuracy']['after_III']['stage_II_commands_after_III'])} "
+          f"(among all {n_all}).",
           "", "Per-seed closed-loop accuracy (both criteria):", "",
           "| seed | after II | after III |", "|---|---|---|"]
     for s, x2, x3 in zip(run.seeds, a2["per_seed_both"], a3["per_seed_both"]):
         L.append(f"| {s}{' (shipped)' if s == r['best_seed'] else ''} | {pct(x2)} | {pct(x3)} |")
     f4, f7 = r["fig4"], r["fig7"]
     L += ["", f"Gray-maps (mean over seeds; the darkest cell of a row is its nearest target, marked red): "
-          f"after II the diagonal is the row minimum for {f4['iterative']['diagonal_is_row_min_of_mean']}/6 iterative and "
-          f"{f4['non_iterative']['diagonal_is_row_min_of_mean']}/6 non-iterative commands "
+          f"after II the diagonal is the row minimum for {f4['iterative']['diagonal_is_row_min_of_mean']}/{f4_rows['iterative']} iterative and "
+          f"{f4['non_iterative']['diagonal_is_row_min_of_mean']}/{f4_rows['non_iterative']} non-iterative commands "
           "(paper Fig. 4: 5/6 iterative, PAINT nearest CUT, and 6/6 non-iterative); after III "
-          f"{f7['iterative']['diagonal_is_row_min_of_mean']}/6 and {f7['non_iterative']['diagonal_is_row_min_of_mean']}/6 "
+          f"{f7['iterative']['diagonal_is_row_min_of_mean']}/{f7_rows['iterative']} and "
+          f"{f7['non_iterative']['diagonal_is_row_min_of_mean']}/{f7_rows['non_iterative']} "
           "(paper Fig. 7: 6/6 and 6/6).", "",
           f"![Fig. 4]({f4['figure']})", "", f"![Fig. 7]({f7['figure']})", "",
           "## Word outputs", "", "| after | action word | object word | action word, last step | object word, last step |",
@@ -56,8 +66,8 @@ def write_report(run, r, path):
         L.append(f"| {stage[6:]} | {pct(w['action_word'])} | {pct(w['object_word'])} | {pct(w['action_word_last_step'])} | {pct(w['object_word_last_step'])} |")
     L += ["", "Share of (seed, command, time step) whose arg-max word output is the target word, closed loop.", "",
           "## Incompatible conditions (Figs. 5, 6, 8)", "",
-          "Every action-object pair: 132 trials per seed and test; a trial follows the seen object when its produced "
-          "trajectory is nearest (DTW, among all 12) to the seen tool's action, the word when nearest to the word's action. "
+          f"Every action-object pair: {trials} trials per seed and test; a trial follows the seen object when its produced "
+          f"trajectory is nearest (DTW, among all {n_all}) to the seen tool's action, the word when nearest to the word's action. "
           "Mean over seeds with a 95% t-interval.", "",
           "| test | follows seen object | follows word | neither | hidden T0 / T5 / T11 nearest the seen object's command |",
           "|---|---|---|---|---|"]
