@@ -266,9 +266,14 @@ def test_a_command_right_after_a_placement_waits_for_the_new_tool(runner):
     runner.on_features(0.2, DATASET['features']['KNIFE'])        # stale frames still say KNIFE
     hear_robot(runner, 0.2)
     assert runner.on_tick(0.2) == []
+    runner.on_features(0.25, DATASET['features']['HAMMER'])      # a partly seen saw, read wrong
     for k in range(3):
         runner.on_features(0.3 + 0.07 * k, DATASET['features']['SAW'])
-    effects = runner.on_tick(0.5)
+    assert runner.on_tick(0.5) == []                             # not stable for settle_time yet
+    for k in range(14):                                          # 15 frames over 1.02 s
+        runner.on_features(0.51 + 0.07 * k, DATASET['features']['SAW'])
+    hear_robot(runner, 1.44)
+    effects = runner.on_tick(1.45)
     accepted = statuses(effects, 'accepted')
     assert accepted and accepted[0].command == 'CUT SAW'
     np.testing.assert_array_equal(runner.execution.features, np.round(DATASET['features']['SAW']))

@@ -46,12 +46,15 @@ class RunnerConfig:
     reach_tolerance: float = 0.02  # rad, on every arm joint
     step_timeout: float = 1.0      # s
     # After a scene change, features that differ from the last scene's count as the new
-    # scene's once settle_count messages in a row agree. Features equal to the last scene's
+    # scene's once settle_count messages in a row, over settle_time, agree: while the head
+    # turns to a new tool, the detector can see part of it as another tool for a few frames
+    # (a partly seen SAW read as a small dumbbell was latched in a test). Features equal to the last scene's
     # may still come from frames taken before the change (a busy detector works through its
     # queue), so they count only when heard same_scene_settle after the change (a 1.5 s wait
     # sufficed in 48 of 48 probes, issue 12). A command waits at most scene_timeout for that
     # (a loaded machine's camera pipeline was seen 7 s behind a placement).
     settle_count: int = 3
+    settle_time: float = 1.0        # s
     same_scene_settle: float = 1.5  # s
     scene_timeout: float = 10.0     # s
     # Flood policy: a token bucket of answers; commands beyond it are counted, not answered.
@@ -119,7 +122,8 @@ class SceneWatch:
         self.changed_at: float | None = None   # None: settled
         self.before = None                     # the features of the scene before the change
         self.run_value = None                  # the features heard since the change ...
-        self.run_length = 0                    # ... this many times in a row
+        self.run_length = 0                    # ... this many times in a row ...
+        self.run_since = 0.0                   # ... since then
 
     @property
     def settled(self) -> bool:
@@ -136,9 +140,9 @@ class SceneWatch:
         if self.run_length and _same(value, self.run_value):
             self.run_length += 1
         else:
-            self.run_value, self.run_length = value, 1
-        if self.run_length >= self.config.settle_count and (
-                not _same(value, self.before) or now - self.changed_at >= self.config.same_scene_settle):
+            self.run_value, self.run_length, self.run_since = value, 1, now
+        stable = self.run_length >= self.config.settle_count and now - self.run_since >= self.config.settle_time
+        if stable and (not _same(value, self.before) or now - self.changed_at >= self.config.same_scene_settle):
             self.changed_at = None
 
 
