@@ -26,13 +26,15 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import torch
 
-from . import measures, stats
-from .config import get_preset
+from . import checkpoint, measures, stats
+from .config import Config, get_preset
 from .data import load_dataset, normalisation_limits, stage_sequences
 from .evaluate import Run
 from .patterns import build_patterns
@@ -214,16 +216,36 @@ def whole_run_figures(base):
                                                                  per["language_only_after_III"])}}
 
 
-def run_all(data_path, out, quick=False, splits=("loo", "tool_pairs", "basic_pairs"), max_epochs=None, log=print):
+def reused_full_run(path, dataset, config):
+    """The stage results of a full run saved before (same lexicon and config), to start folds from."""
+    blob = checkpoint.read(path, dataset["lexicon"])
+    if Config.from_dict(blob["config"]) != config:
+        raise SystemExit(f"{path} was trained with another config; run without --reuse")
+    dtype = getattr(torch, config.dtype)
+    results = [SimpleNamespace(w_in=st["w_in"].to(dtype), w_out=st["w_out"].to(dtype)) for st in blob["stages"]]
+    meta = json.loads((Path(path).parent / "metrics.json").read_text())
+    return {"_results": results, "train_seconds": meta["train_seconds"]}
+
+
+def run_all(data_path, out, quick=False, splits=("loo", "tool_pairs", "basic_pairs"), max_epochs=None, log=print,
+            full_max_epochs=None, reuse=False):
+    """full_max_epochs: the full run's epoch cap per stage (default: the preset's); reuse: start
+    from OUT/runs/full saved by an earlier call with the same config instead of training it."""
     pin_fused_libraries()
     dataset = load_dataset(data_path)
     config = get_preset("default", data_path=str(data_path), **(QUICK if quick else {}))
+    if full_max_epochs:
+        config = replace(config, max_epochs=full_max_epochs)
     max_epochs = max_epochs or config.max_epochs
     lower, upper = normalisation_limits(dataset, config)
     out = Path(out)
     t0 = time.perf_counter()
-    m = train_run(config, out / "runs" / "full", dataset=dataset, show_progress=False)
-    log(f"full run: {config.seeds} seeds in {m['train_seconds']:.0f} s")
+    if reuse:
+        m = reused_full_run(out / "runs" / "full" / "checkpoint.pt", dataset, config)
+        log(f"full run reused from {out / 'runs' / 'full'}")
+    else:
+        m = train_run(config, out / "runs" / "full", dataset=dataset, show_progress=False)
+        log(f"full run: {config.seeds} seeds in {m['train_seconds']:.0f} s")
     base = Run(out / "runs" / "full", dataset=dataset)
     result = {"data": str(data_path), "lexicon_sha256": dataset["lexicon_sha256"], "config": config.to_dict(),
               "fold_max_epochs": max_epochs, "full_run": whole_run_figures(base),
@@ -256,14 +278,19 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="CI size: 3 seeds, 300 epochs")
     p.add_argument("--max-epochs", type=int, help="epoch cap of the held-out folds' stages (default: the preset's)")
     p.add_argument("--splits", default="loo,tool_pairs,basic_pairs")
+    p.add_argument("--full-max-epochs", type=int, help="epoch cap of the full run's stages (default: the preset's)")
+    p.add_argument("--reuse", action="store_true", help="start the folds from OUT/runs/full (same config) "
+                   "instead of training it: splits can run in separate processes")
     a = p.parse_args(argv)
     torch.set_flush_denormal(True)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
-    r = run_all(a.data, a.out, a.quick, tuple(a.splits.split(",")), a.max_epochs, log)
+    splits = tuple(a.splits.split(","))
+    r = run_all(a.data, a.out, a.quick, splits, a.max_epochs, log, a.full_max_epochs, a.reuse)
     Path(a.out).mkdir(parents=True, exist_ok=True)
-    (Path(a.out) / "generalisation.json").write_text(json.dumps(r, indent=1))
-    log(f"wrote {Path(a.out) / 'generalisation.json'}")
+    name = "generalisation.json" if not a.reuse else f"generalisation_{'_'.join(splits)}.json"
+    (Path(a.out) / name).write_text(json.dumps(r, indent=1))
+    log(f"wrote {Path(a.out) / name}")
     return 0
 
 

@@ -29,6 +29,19 @@ def load(path):
     return json.loads(path.read_text()) if path.is_file() else None
 
 
+def load_generalisation(folder):
+    """generalisation.json, with the splits of generalisation_<splits>.json (splits run in
+    their own processes with --reuse) merged in."""
+    parts = [json.loads(f.read_text()) for f in sorted(folder.glob("generalisation*.json"))]
+    if not parts:
+        return None
+    merged = dict(parts[0], splits=dict(parts[0]["splits"]))
+    for part in parts[1:]:
+        merged["splits"].update(part["splits"])
+        merged["fold_max_epochs"] = part["fold_max_epochs"]
+    return merged
+
+
 def generalisation_section(name, g):
     if g is None:
         return [f"### {name}", "", "Not run.", ""]
@@ -111,7 +124,7 @@ def growth_section(g):
 
 def write(dirpath):
     d = Path(dirpath)
-    paper, m2m = load(d / "paper" / "generalisation.json"), load(d / "many_to_many" / "generalisation.json")
+    paper, m2m = load_generalisation(d / "paper"), load_generalisation(d / "many_to_many")
     L = ["# Beyond the paper's lexicon (issue 10)", "",
          "Made by `scripts/generalise.sh` (grounding_lab.generalisation, stage4, growth, lexicon_report). "
          "Accuracy is closed-loop nearest-target accuracy (the produced movement's DTW is smallest to its own "
