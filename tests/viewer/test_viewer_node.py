@@ -1,16 +1,19 @@
 """The viewer node as a process, without the rest of the graph: its topics, parameters, errors."""
+import asyncio
 import re
 import socket
+import threading
 
+import aiohttp
 import pytest
 from rcl_interfaces.srv import DescribeParameters
 
 from rosgraph import NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph
-SUBSCRIBED = {'/icub/camera/image_raw', '/object_detector/segmented', '/object_detector/target',
-              '/object_detector/status', '/icub/joint_states', '/icub/right_arm/command',
-              '/icub/head/command', '/grounding/status'}
+PICTURES = {'/icub/camera/image_raw', '/object_detector/segmented'}
+SUBSCRIBED = {'/object_detector/target', '/object_detector/status', '/icub/joint_states',
+              '/icub/right_arm/command', '/icub/head/command', '/grounding/status'}
 PUBLISHED = {'/grounding/command', '/sim/object'}
 
 
@@ -20,27 +23,68 @@ def start(ros_env, tmp_path, *ros_args):
     return viewer
 
 
-def topics_of(graph, namespace='/'):
-    """What the running viewer subscribes to and publishes, once all 8 readers are discovered."""
+def subscribed(graph) -> set:
+    return {t for t, _ in graph.node.get_subscriber_names_and_types_by_node('icub_viewer', '/')}
+
+
+def topics_of(graph):
+    """What the running viewer subscribes to and publishes, once its readers are discovered."""
     node = graph.node
     assert wait_for(lambda: 'icub_viewer' in node.get_node_names(), 10)
-    subscribed = lambda: {t for t, _ in node.get_subscriber_names_and_types_by_node('icub_viewer', namespace)}
-    wait_for(lambda: len(subscribed()) >= len(SUBSCRIBED), 10)
-    published = {t for t, _ in node.get_publisher_names_and_types_by_node('icub_viewer', namespace)}
-    return subscribed(), published
+    wait_for(lambda: len(subscribed(graph)) >= len(SUBSCRIBED), 10)
+    published = {t for t, _ in node.get_publisher_names_and_types_by_node('icub_viewer', '/')}
+    return subscribed(graph), published
+
+
+class Tab:
+    """A WebSocket client on the viewer's page socket, held open in a thread of its own."""
+
+    def __init__(self, url: str):
+        self.closing = threading.Event()
+        self.thread = threading.Thread(target=asyncio.run, args=(self._hold(url),), daemon=True)
+        self.thread.start()
+
+    async def _hold(self, url):
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(url.replace('http://', 'ws://') + 'ws') as ws:
+                while not self.closing.is_set():
+                    try:
+                        await ws.receive(timeout=0.1)
+                    except asyncio.TimeoutError:
+                        pass
+
+    def close(self):
+        self.closing.set()
+        self.thread.join(5)
 
 
 def test_it_uses_the_contracts_topics_and_follows_a_remapping(ros_env, graph, tmp_path):
     viewer = start(ros_env, tmp_path)
     try:
-        subscribed, published = topics_of(graph)
-        assert SUBSCRIBED <= subscribed and PUBLISHED <= published
+        topics, published = topics_of(graph)
+        assert SUBSCRIBED <= topics and PUBLISHED <= published
+        assert not PICTURES & topics  # no tab open: the pictures are not even copied here
     finally:
         assert viewer.stop() == 0, viewer.log()
     viewer = start(ros_env, tmp_path, '-r', 'icub/joint_states:=/other_robot/joint_states')
     try:
-        subscribed, _ = topics_of(graph)
-        assert '/other_robot/joint_states' in subscribed and '/icub/joint_states' not in subscribed
+        topics, _ = topics_of(graph)
+        assert '/other_robot/joint_states' in topics and '/icub/joint_states' not in topics
+    finally:
+        viewer.stop()
+
+
+def test_the_pictures_are_subscribed_to_while_a_tab_is_open(ros_env, graph, tmp_path):
+    viewer = start(ros_env, tmp_path)
+    try:
+        url = re.search(r'viewer at (http://\S+/)', viewer.log()).group(1)
+        topics_of(graph)
+        tab = Tab(url)
+        assert wait_for(lambda: PICTURES <= subscribed(graph), 10), subscribed(graph)
+        tab.close()
+        # Not at once (a reloaded page keeps them), but within the grace period and a bit.
+        assert PICTURES <= subscribed(graph)
+        assert wait_for(lambda: not PICTURES & subscribed(graph), 15), subscribed(graph)
     finally:
         viewer.stop()
 

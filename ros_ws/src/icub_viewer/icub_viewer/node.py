@@ -1,7 +1,8 @@
 """icub_viewer: the robot's streams on one local web page, and a command box that talks back.
 
-Subscribes to the camera, the detector's segmentation, target and status, the joint states,
-the arm and head commands and /grounding/status; serves the page on `host`:`port`
+Subscribes to the camera and the detector's segmentation (while a tab is open), the
+detector's target and status, the joint states, the arm and head commands and
+/grounding/status; serves the page on `host`:`port`
 (127.0.0.1 unless the user names another address; port 0 picks a free one) and pushes
 JPEG frames and JSON over a WebSocket. What a tab sends is checked (protocol.py) and
 published on /grounding/command or /sim/object. Topic names are relative, so namespaces and
@@ -10,6 +11,7 @@ remapping (`--ros-args -r icub/joint_states:=...`) apply.
 from __future__ import annotations
 
 import json
+import time
 from collections import Counter
 
 import cv2
@@ -32,6 +34,7 @@ from .views import (ARM_JOINTS, HEAD_JOINTS, JointSampler, StatusLog, blob_outli
 
 CAMERA, SEGMENTED = b'\x00', b'\x01'  # first byte of a binary frame: which picture it is
 LOOPBACK = ('127.0.0.1', 'localhost', '::1')
+TAB_GRACE_S = 5.0
 
 
 class ViewerNode(Node):
@@ -66,8 +69,11 @@ class ViewerNode(Node):
         url = self.server.start()
 
         sensor, command = qos.SENSOR_SUBSCRIBER, qos.COMMAND
-        self.create_subscription(Image, 'icub/camera/image_raw', self.on_camera, sensor)
-        self.create_subscription(Image, 'object_detector/segmented', self.on_segmented, sensor)
+        # The pictures (230 kB a frame) are subscribed to only while a tab is open: with none,
+        # the camera is not copied to this process and the detector draws no segmentation.
+        self.picture_subscriptions = []
+        self.no_tab_since: float | None = None
+        self.create_timer(0.25, self.follow_tabs)
         self.create_subscription(PointStamped, 'object_detector/target', self.on_target, sensor)
         self.create_subscription(String, 'object_detector/status', self.on_detector_status, qos.LATEST)
         self.create_subscription(JointState, 'icub/joint_states', self.on_joint_states, sensor)
@@ -88,13 +94,32 @@ class ViewerNode(Node):
             self.get_logger().error(f'no trained trajectories from {path}: {err}')
             return {}
 
+    def follow_tabs(self) -> None:
+        now = time.monotonic()
+        if self.server.clients:
+            self.no_tab_since = None
+            if not self.picture_subscriptions:
+                sensor = qos.SENSOR_SUBSCRIBER
+                self.picture_subscriptions = [
+                    self.create_subscription(Image, 'icub/camera/image_raw', self.on_camera, sensor),
+                    self.create_subscription(Image, 'object_detector/segmented', self.on_segmented, sensor)]
+                self.get_logger().info('a tab is open: subscribed to the camera and the segmentation')
+        elif self.picture_subscriptions:
+            # A grace period: a reloaded page must not make the pictures come and go.
+            self.no_tab_since = self.no_tab_since or now
+            if now - self.no_tab_since > TAB_GRACE_S:
+                for subscription in self.picture_subscriptions:
+                    self.destroy_subscription(subscription)
+                self.picture_subscriptions = []
+                self.get_logger().info('no tab open: unsubscribed from the pictures')
+
     def report_rates(self) -> None:
         # What the node hears, so a tab can tell a slow stream from a slow page.
         self.server.offer_json('rates', {'type': 'rates', **{
             name: round(count / self.rates_period, 1) for name, count in self.heard.items()}})
         self.heard.clear()
 
-    # --- pictures: encoded only while a tab is open --------------------------------------
+    # --- pictures: heard and encoded only while a tab is open ----------------------------
     def on_camera(self, msg: Image) -> None:
         self.heard['camera_hz'] += 1
         if self.server.clients:
