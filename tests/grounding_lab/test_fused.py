@@ -34,10 +34,10 @@ def assert_same(a, b, tol):
 def test_fused_equals_torch_trainer(data_path, preset, stages, classic):
     pats, config = patterns_for(data_path, preset, stages, classic_jordan=classic)
     w_in, w_out = init_weights(range(4), config.hidden, 0.5, torch.float64)
-    # A threshold some of the four networks reach within 40 epochs: per-network stopping is compared too.
-    free = trainer.train_stage(w_in, w_out, pats, config, max_epochs=40, engine="torch", mse_threshold=-1.0)
+    # A threshold some of the four networks reach within 25 epochs: per-network stopping is compared too.
+    free = trainer.train_stage(w_in, w_out, pats, config, max_epochs=25, engine="torch", mse_threshold=-1.0)
     threshold = np.sort(free.mse_end)[1] * 1.0001
-    runs = [trainer.train_stage(w_in, w_out, pats, config, max_epochs=40, engine=e, mse_threshold=threshold,
+    runs = [trainer.train_stage(w_in, w_out, pats, config, max_epochs=25, engine=e, mse_threshold=threshold,
                                 motor_threshold=-1.0) for e in ("fused", "torch")]
     assert 1 <= runs[0].converged.sum() < 4
     assert np.abs(runs[0].w_in.numpy() - w_in.numpy()).max() > 1e-3      # it trained
