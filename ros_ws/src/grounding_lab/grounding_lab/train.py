@@ -121,9 +121,14 @@ def main(argv=None):
     p.add_argument("--max-epochs", type=int, help="epoch cap per stage (default 10000)")
     p.add_argument("--threads", type=int, help="torch threads (default 1: faster for this tiny net)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--device", choices=("cpu", "cuda"), help="cuda: the torch engine on the GPU (default cpu)")
     a = p.parse_args(argv)
+    if a.device == "cuda":
+        import torch
+        if not torch.cuda.is_available():
+            raise SystemExit("grounding_train: --device cuda, but torch sees no CUDA device")
     config = get_preset(a.preset, seeds=a.seeds, first_seed=a.first_seed, data_path=a.data,
-                        max_epochs=a.max_epochs, num_threads=a.threads)
+                        max_epochs=a.max_epochs, num_threads=a.threads, device=a.device)
     try:
         m = train_run(config, a.out, show_progress=not a.quiet)
     except DatasetError as e:
