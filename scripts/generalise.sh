@@ -6,12 +6,14 @@
 # scratch), cost against lexicon size (12, 24, 48 tools), and the shipped many-to-many model
 # (models/many_to_many.pt + .npz: the many-to-many full run). Trainings run under nice 10.
 #
-#   scripts/generalise.sh                  # 25 seeds (about 1 h of CPU on an idle 2-core machine)
+#   scripts/generalise.sh                  # 25 seeds; held-out folds up to 1,500 epochs per stage,
+#                                          # the many-to-many full run up to 3,000 (the budget the shared
+#                                          # machine allowed; the paper lexicon's full run: the preset's 10,000)
 #   scripts/generalise.sh --quick          # CI size: 3 seeds, 300 epochs, into runs/generalise_quick
 #   scripts/generalise.sh --out DIR        # write somewhere else
 #   scripts/generalise.sh --report-only    # rewrite DIR/report.md from the JSON already there
 set -euo pipefail
-usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
 quick=0; out=""; report_only=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -26,9 +28,10 @@ done
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 if [[ "$quick" == 1 ]]; then
-  out="${out:-runs/generalise_quick}"; size=(--quick); growth_sizes=12,24; fold_epochs=()
+  out="${out:-runs/generalise_quick}"; size=(--quick); growth_sizes=12,24; fold_epochs=(); m2m_full=()
 else
-  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48; fold_epochs=(--max-epochs 5000)
+  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48; fold_epochs=(--max-epochs 1500)
+  m2m_full=(--full-max-epochs 3000)
 fi
 PY="$ROOT/.venv/bin/python"
 if [[ "$report_only" == 0 ]]; then
@@ -37,12 +40,24 @@ if [[ "$report_only" == 0 ]]; then
   [[ -f data/dataset_many_to_many.json ]] || bash scripts/make_dataset.sh --lexicon data/lexicon_many_to_many.json \
       --output data/dataset_many_to_many.json --figure ""
   mkdir -p "$out"
-  echo "== held-out commands, paper lexicon | many-to-many lexicon (two processes, nice 10)"
-  nice -n 10 "$PY" -m grounding_lab.generalisation --data data/dataset_v1.json --out "$out/paper" "${size[@]}" \
+  echo "== held-out commands, paper lexicon | many-to-many lexicon (full run + leave-one-out, then the other"
+  echo "   splits from the saved full run in a process of their own; nice 10)"
+  split_rest() {  # $1 data, $2 out dir, rest: options; the full run must be saved already
+    local data="$1" dir="$2"; shift 2
+    nice -n 10 "$PY" -m grounding_lab.generalisation --data "$data" --out "$dir" --reuse \
+        --splits tool_pairs,basic_pairs "$@"
+  }
+  { nice -n 10 "$PY" -m grounding_lab.generalisation --data data/dataset_v1.json --out "$out/paper" --splits loo \
+      "${size[@]}" "${fold_epochs[@]}" & split_pid=$!
+    while [[ ! -f "$out/paper/runs/full/metrics.json" ]] && kill -0 "$split_pid" 2>/dev/null; do sleep 5; done
+    split_rest data/dataset_v1.json "$out/paper" "${size[@]}" "${fold_epochs[@]}"; wait "$split_pid"; } \
       2>&1 | sed -u 's/^/[paper] /' &
   paper_pid=$!
-  nice -n 10 "$PY" -m grounding_lab.generalisation --data data/dataset_many_to_many.json --out "$out/many_to_many" \
-      "${size[@]}" "${fold_epochs[@]}" 2>&1 | sed -u 's/^/[many-to-many] /' &
+  { nice -n 10 "$PY" -m grounding_lab.generalisation --data data/dataset_many_to_many.json --out "$out/many_to_many" \
+      --splits loo "${size[@]}" "${fold_epochs[@]}" "${m2m_full[@]}" & split_pid=$!
+    while [[ ! -f "$out/many_to_many/runs/full/metrics.json" ]] && kill -0 "$split_pid" 2>/dev/null; do sleep 5; done
+    split_rest data/dataset_many_to_many.json "$out/many_to_many" "${size[@]}" "${fold_epochs[@]}" "${m2m_full[@]}"
+    wait "$split_pid"; } 2>&1 | sed -u 's/^/[many-to-many] /' &
   m2m_pid=$!
   wait "$paper_pid"
   echo "== words learned later (stage IV); from scratch = the paper lexicon's full run"
