@@ -35,7 +35,7 @@ from .trainer import seed_list
 
 SIZES = (12, 24, 48)
 QUICK = {"seeds": 2, "max_epochs": 100}
-FULL = {"seeds": 10, "max_epochs": 1000}
+FULL = {"seeds": 5, "max_epochs": 500}       # a fixed budget: the cost, not convergence, is measured
 COLOURS = {"red": [1, 0, 0], "green": [0, 1, 0], "blue": [0, 0, 1], "yellow": [1, 1, 0],
            "magenta": [1, 0, 1], "cyan": [0, 1, 1], "white": [1, 1, 1]}
 
@@ -137,12 +137,15 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="CI size: 2 seeds, 100 epochs per stage")
     p.add_argument("--sizes", default=",".join(map(str, SIZES)))
     p.add_argument("--lexicon", default="data/lexicon.json", help="base lexicon (home, frame, shapes)")
+    p.add_argument("--seeds", type=int)
+    p.add_argument("--max-epochs", type=int, help="epochs per stage (a fixed budget)")
     a = p.parse_args(argv)
     torch.set_flush_denormal(True)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
     base = json.loads(Path(a.lexicon).read_text())
-    size = QUICK if a.quick else FULL
+    size = dict(QUICK if a.quick else FULL)
+    size.update({k: v for k, v in (("seeds", a.seeds), ("max_epochs", a.max_epochs)) if v})
     points = [measure(int(n), base, size, log) for n in a.sizes.split(",")]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
