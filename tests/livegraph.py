@@ -7,14 +7,15 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rclpy.qos import qos_profile_sensor_data
+from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
 from icub_ros.graph import NODES, node_params, params_file
-from icub_ros.qos import COMMAND as RELIABLE, SENSOR_SUBSCRIBER, STATUS as STATUS_QOS
+from icub_ros.qos import COMMAND as RELIABLE
+from icub_ros.qos import SENSOR_SUBSCRIBER
+from icub_ros.qos import STATUS as STATUS_QOS
 from icub_sim.robot import ARM_JOINTS
-from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
 
 # The graph's own configuration, as scripts/run_graph.sh uses it.
 STEP_PERIOD = node_params('grounding_net')['step_period']

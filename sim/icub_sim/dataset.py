@@ -28,10 +28,9 @@ from .features import feature_table
 from .kinematics import ArmKinematics, IKSettings
 from .lexicon import Lexicon, LexiconError, load_lexicon, repo_root
 from .normalisation import NormalisationRange
-from .primitives import ITERATIVE_REPETITIONS, SINGLE_REPETITION, PathTiming, plan_joint_path, \
-    primitive_for, solve_home
+from .primitives import ITERATIVE_REPETITIONS, SINGLE_REPETITION, PathTiming, plan_joint_path, primitive_for, solve_home
 from .recording import NETWORK_STEPS, SETTLE_STEPS, ArmRecorder, Recording
-from .robot import ARM_JOINTS, HAND_DH_RPY, HAND_DH_XYZ, DEFAULT_MODEL
+from .robot import ARM_JOINTS, DEFAULT_MODEL, HAND_DH_RPY, HAND_DH_XYZ
 from .world import TIME_STEP, World
 
 FORMAT = 'icub-grounding-dataset'

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from icub_bridge.commands import RobotCommandError
-from icub_bridge.simulation import (HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore,
-                                    home_arm_positions)
+from icub_bridge.simulation import HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore, home_arm_positions
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
 from icub_sim.world import TIME_STEP
 

@@ -4,15 +4,15 @@ import time
 
 import numpy as np
 import pytest
+from rosgraph import GraphClient, NodeProcess, wait_for
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 
+from icub_bridge.simulation import home_arm_positions
 from icub_ros.images import image_to_rgb
 from icub_ros.qos import COMMAND as RELIABLE
-from icub_bridge.simulation import home_arm_positions
 from icub_sim.camera import CameraIntrinsics
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
-from rosgraph import GraphClient, NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph
 ARM_POSE = dict(zip(ARM_JOINTS, (-0.7, 0.5, 0.3, 1.3, 0.2, -0.3, 0.1)))

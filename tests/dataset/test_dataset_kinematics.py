@@ -2,8 +2,13 @@
 import numpy as np
 import pytest
 
-from icub_sim.kinematics import (ArmKinematics, UnreachableError, axis_angle_quaternion,
-                                 quaternion_matrix, rotation_error)
+from icub_sim.kinematics import (
+    ArmKinematics,
+    UnreachableError,
+    axis_angle_quaternion,
+    quaternion_matrix,
+    rotation_error,
+)
 from icub_sim.primitives import solve_home
 from icub_sim.world import World
 

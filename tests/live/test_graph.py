@@ -1,11 +1,11 @@
 """System tests of the live graph: the paper's behaviours executed on the simulated robot."""
 import pytest
+from livegraph import LiveGraph, default_checkpoint
+from rosgraph import ROOT
 
 from grounding_lab import checkpoint as checkpoint_io
 from grounding_lab.data import load_dataset
 from icub_sim.lexicon import load_lexicon
-from livegraph import LiveGraph, default_checkpoint
-from rosgraph import ROOT
 
 pytestmark = pytest.mark.graph
 LEXICON = load_lexicon()

@@ -2,7 +2,6 @@
 import subprocess
 
 import pytest
-
 from rosgraph import ROOT
 
 pytestmark = pytest.mark.graph

@@ -1,12 +1,12 @@
 """The live stepping core against the trained network's own rollout."""
 import numpy as np
 import pytest
+from livegraph import default_checkpoint
+from rosgraph import ROOT
 
 from grounding_lab.data import load_dataset
 from grounding_net.live import LiveNetwork
 from grounding_net.verbal_command import VerbalCommand
-from livegraph import default_checkpoint
-from rosgraph import ROOT
 
 DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')
 
@@ -17,7 +17,7 @@ def live():
 
 
 def test_numpy_step_equals_the_torch_network(live):
-    from grounding_lab import checkpoint       # torch, here only: the node itself never imports it
+    from grounding_lab import checkpoint  # torch, here only: the node itself never imports it
     torch_net, _, _, _ = checkpoint.load(default_checkpoint())
     rng = np.random.default_rng(0)
     command = VerbalCommand('USE', 'KNIFE')

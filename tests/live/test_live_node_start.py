@@ -1,6 +1,5 @@
 """grounding_net refuses to start, with a clear line, on a missing or broken checkpoint."""
 import pytest
-
 from rosgraph import NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph

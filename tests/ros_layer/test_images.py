@@ -3,8 +3,7 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import Image
 
-from icub_ros.images import (ImageConversionError, camera_info_msg, image_msg, image_to_rgb,
-                             intrinsics_from_camera_info)
+from icub_ros.images import ImageConversionError, camera_info_msg, image_msg, image_to_rgb, intrinsics_from_camera_info
 from icub_ros.stamps import stamp_from_seconds, stamp_seconds
 from icub_sim.camera import CameraIntrinsics
 

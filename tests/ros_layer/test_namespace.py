@@ -1,10 +1,10 @@
 """The graph in a namespace (__ns:=/robot1): relative topic names follow it, nothing of the
 graph is left at the root, and a command executes there as at the root."""
 import pytest
-
-from grounding_lab.data import load_dataset
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT
+
+from grounding_lab.data import load_dataset
 
 pytestmark = pytest.mark.graph
 NAMESPACE = '/robot1'

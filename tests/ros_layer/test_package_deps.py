@@ -6,7 +6,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from rosgraph import ROOT
 
 SRC = ROOT / 'ros_ws' / 'src'

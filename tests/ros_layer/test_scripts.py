@@ -4,7 +4,6 @@ import subprocess
 import time
 
 import pytest
-
 from rosgraph import ROOT
 
 SCRIPTS = sorted(p.name for p in (ROOT / 'scripts').glob('*.sh') if p.name != 'env.sh')

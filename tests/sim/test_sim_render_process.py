@@ -5,8 +5,15 @@ import signal
 import numpy as np
 import pytest
 
-from icub_sim.render_process import (LEGS_CULLED_FROM_NECK_PITCH, RENDER_NICENESS, MeshCulling,
-                                     RenderError, RenderPool, RenderProcess, outside_view)
+from icub_sim.render_process import (
+    LEGS_CULLED_FROM_NECK_PITCH,
+    RENDER_NICENESS,
+    MeshCulling,
+    RenderError,
+    RenderPool,
+    RenderProcess,
+    outside_view,
+)
 from icub_sim.robot import ARM_JOINTS, HEAD_LINK, NECK_JOINTS
 from icub_sim.world import World
 
@@ -138,6 +145,8 @@ def test_a_pool_hands_frames_back_in_the_order_asked(fresh_world):
             np.testing.assert_array_equal(frame, want)
         assert pool.can_request()
         np.testing.assert_array_equal(pool.render(snapshots[2]), expected[2])
+        pool.render(snapshots[2])  # one at a time, yet the workers take turns
+        assert pool.frames_drawn == [2, 2]
 
 
 def test_workers_run_below_their_parent(renderer):

@@ -1,9 +1,8 @@
 """The table, the tools and the head camera (no ROS)."""
 import numpy as np
-import pybullet
 import pytest
 
-from icub_sim.camera import CameraIntrinsics, HeadCamera
+from icub_sim.camera import CameraIntrinsics
 from icub_sim.robot import HEAD_LINK
 from icub_sim.world import TABLE_TOP_Z, World
 

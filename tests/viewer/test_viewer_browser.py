@@ -5,7 +5,6 @@ import time
 
 import numpy as np
 import pytest
-
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT, NodeProcess, wait_for
 

@@ -8,8 +8,15 @@ import pytest
 
 from icub_viewer.hub import Hub, Mailbox
 from icub_viewer.protocol import ClientMessageError, parse_client_message
-from icub_viewer.views import (PLOTTED_JOINTS, JointSampler, StatusLog, blob_outline,
-                               detector_view, status_line, trajectory_view)
+from icub_viewer.views import (
+    PLOTTED_JOINTS,
+    JointSampler,
+    StatusLog,
+    blob_outline,
+    detector_view,
+    status_line,
+    trajectory_view,
+)
 
 TOOLS = ('KNIFE', 'HAMMER')
 

@@ -7,7 +7,6 @@ import threading
 import aiohttp
 import pytest
 from rcl_interfaces.srv import DescribeParameters
-
 from rosgraph import NodeProcess, wait_for
 
 pytestmark = pytest.mark.graph

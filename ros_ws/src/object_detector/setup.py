@@ -20,7 +20,8 @@ setup(
     zip_safe=True,
     maintainer='iCub grounding maintainers',
     maintainer_email='maintainers@users.noreply.example',
-    description="OpenCV object detector: segments the tool and publishes its 4x4 feature matrix (the paper's Object Detector)",
+    description=("OpenCV object detector: segments the tool and publishes its 4x4 feature matrix "
+                 "(the paper's Object Detector)"),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

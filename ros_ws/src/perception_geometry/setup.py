@@ -14,6 +14,7 @@ setup(
     zip_safe=True,
     maintainer='iCub grounding maintainers',
     maintainer_email='maintainers@users.noreply.example',
-    description="Camera and table geometry both perception nodes share: the eye pose from the joints, pixels on the table plane, joints by time stamp",
+    description=('Camera and table geometry both perception nodes share: the eye pose from the joints, '
+                 'pixels on the table plane, joints by time stamp'),
     license='Apache-2.0',
 )

@@ -16,10 +16,10 @@ import numpy as np
 import rclpy
 from sensor_msgs.msg import JointState
 
-
 from grounding_lab.data import load_dataset
-from .demo import DemoClient
 from icub_ros import paths, qos
+
+from .demo import DemoClient
 
 
 def summary(values) -> dict:

@@ -25,7 +25,8 @@ def status_line(status: dict) -> str:
     """One readable line per status: accepted / executing k of n / done -> ACTION / rejected: why."""
     state, command = status.get('state'), status.get('command', '')
     if state == 'accepted':
-        return f'accepted   {command!r} as {status.get("words")} ({status.get("grip")} grip, {status.get("steps")} steps)'
+        return (f'accepted   {command!r} as {status.get("words")} '
+                f'({status.get("grip")} grip, {status.get("steps")} steps)')
     if state == 'executing':
         return f'executing  {status.get("step")} of {status.get("steps")}'
     if state == 'done':

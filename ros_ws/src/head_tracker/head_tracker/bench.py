@@ -28,11 +28,10 @@ import pybullet
 from icub_sim.features import tool_features
 from icub_sim.robot import ARM_JOINTS, HEAD_LINK, quiet_stdio
 from icub_sim.world import PLACEMENT_X, PLACEMENT_Y, TABLE_TOP_Z, World
-
 from object_detector.calibrate import DEFAULT_MODEL_PATH
 from object_detector.detector import ObjectDetector, Status
-from perception_geometry.eye_kinematics import EyeKinematics
 from object_detector.shape_model import ShapeModel
+from perception_geometry.eye_kinematics import EyeKinematics
 
 from .closed_loop import ClosedLoop, make_tracker
 from .control import TrackerParams

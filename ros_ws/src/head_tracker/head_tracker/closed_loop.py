@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 
 from icub_sim.robot import NECK_JOINTS
 from icub_sim.world import TABLE_TOP_Z, World
-
 from object_detector.detector import ObjectDetector, Status
 from perception_geometry.eye_kinematics import EyeKinematics
 from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, TablePlane

@@ -4,8 +4,7 @@ Drivers publish their sensor streams reliable (the system default), so that reli
 best-effort subscribers can both connect; subscribers of sensor streams use the sensor-data
 profile (best effort, shallow), so a slow reader never holds the driver back.
 """
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
 # Publisher side of a sensor stream (joint states, camera, segmentation, target).
 SENSOR_PUBLISHER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,

@@ -12,18 +12,16 @@ import math
 import sys
 import time
 
-import numpy as np
-
 from icub_sim.lexicon import load_lexicon, repo_root
 from icub_sim.robot import NECK_JOINTS
 from icub_sim.world import PLACEMENT_X, PLACEMENT_Y, TABLE_TOP_Z, World
+from perception_geometry.eye_kinematics import EyeKinematics
+from perception_geometry.table_geometry import TablePlane
 
 from .descriptors import NAMES
 from .detector import DetectorParams, measure_silhouette
-from perception_geometry.eye_kinematics import EyeKinematics
 from .segmentation import find_tool
 from .shape_model import ShapeModel
-from perception_geometry.table_geometry import TablePlane
 
 DEFAULT_MODEL_PATH = repo_root() / 'data' / 'perception' / 'shape_model.json'
 

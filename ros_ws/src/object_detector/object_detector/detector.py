@@ -16,12 +16,12 @@ import cv2
 import numpy as np
 
 from icub_sim.features import encode_features
+from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, EyePose, TablePlane
 
 from .colours import circular_mean_hue, colour_classes, nearest_colour
 from .descriptors import DescriptorError, describe
 from .segmentation import Blob, SegmentationParams, find_tool, hsv_planes
 from .shape_model import ShapeModel
-from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, EyePose, TablePlane
 
 
 class Status(enum.Enum):

@@ -6,12 +6,9 @@ and the head camera model of icub_sim, the same one that draws the frames.
 """
 from __future__ import annotations
 
-import pybullet
-
 from icub_sim.camera import HeadCamera
 from icub_sim.quiet import direct_client
 from icub_sim.robot import DEFAULT_MODEL, HEAD_LINK, ICubRobot
-
 from perception_geometry.table_geometry import EyePose
 
 

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-
 # Most tools' top faces lie this far above the table: the plane both perception nodes
 # measure on (m).
 TOOL_TOP_HEIGHT = 0.012
