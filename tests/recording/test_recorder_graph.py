@@ -47,6 +47,11 @@ class SyntheticRobot:
             time.sleep(0.003)
 
 
+def cpu_seconds(pid) -> float:
+    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def start_recorder(path, ros_env, tmp_path, *args):
     ready = tmp_path / f'{path.stem}.ready'
     process = NodeProcess('icub_record', ros_env, ['-o', str(path), '--ready-file', str(ready), *args],
@@ -65,14 +70,16 @@ def test_every_published_message_is_recorded(graph, ros_env, tmp_path):
     recorder, _ = start_recorder(path, ros_env, tmp_path, JOINTS, CAMERA)
     assert subscribed(graph), recorder.log()
     time.sleep(1.0)  # the recorder's reader is matched on both sides
+    cpu_before = cpu_seconds(recorder.pid)
     robot.run(6.0)
     time.sleep(1.0)
+    cpu = cpu_seconds(recorder.pid) - cpu_before
     assert recorder.stop() == 0, recorder.log()
     episode = Episode.open(path)
     assert episode.complete
     recorded = {topic: episode.counts[topic] for topic in (JOINTS, CAMERA)}
     print(f'\nrecorded/published over 6 s: joint states {recorded[JOINTS]}/{robot.published[JOINTS]}, '
-          f'camera {recorded[CAMERA]}/{robot.published[CAMERA]}')
+          f'camera {recorded[CAMERA]}/{robot.published[CAMERA]}; recorder CPU {cpu:.2f} s over 7 s')
     assert recorded == robot.published
     # In order, none twice: the values the publisher counted up.
     values = [m.position[0] for _, m in episode.decoded([JOINTS])]

@@ -155,3 +155,26 @@ def test_replayed_camera_gives_a_fresh_detector_the_same_detections(episode, ros
           f'{Counter(live_features).most_common(2)} live, {Counter(replayed_features).most_common(2)} replayed')
     assert Counter(replayed_features).most_common(1)[0][0] == knife
     assert set(replayed_features) - {()} == set(live_features[1:]) - {()}
+
+
+def test_replayed_targets_give_a_fresh_tracker_the_same_first_gaze_shift(episode, ros_env):
+    """The head tracker reacts to the replayed targets as it did live: its first gaze shift,
+    computed from the first target and the neck pose at its stamp, is the recorded one."""
+    from icub_ros.qos import COMMAND
+    path = episode['path']
+    live = [list(m.position) for _, m in Episode.open(path).decoded(['/icub/head/command'])]
+    assert live, 'the live tracker sent no gaze shift'
+    client = GraphClient('tracker_replay_test')
+    commands = client.collect(JointState, '/icub/head/command', COMMAND)
+    tracker = NodeProcess('head_tracker', ros_env, [], episode['logs'])
+    try:
+        assert wait_for(lambda: client.node.count_subscribers('/object_detector/target') >= 1, 60), tracker.log()
+        replay = subprocess.run([ROOT / '.venv' / 'bin' / 'icub_replay', path, '--topics', '/object_detector/target',
+                                 '/icub/joint_states', '/icub/camera/camera_info', '--wait-for-subscribers', '20'],
+                                env=ros_env, capture_output=True, text=True, timeout=120)
+        assert replay.returncode == 0, replay.stderr
+        assert wait_for(lambda: commands, 5), tracker.log()
+    finally:
+        tracker.stop()
+        client.close()
+    np.testing.assert_allclose(commands[0][1].position, live[0], atol=1e-6)
