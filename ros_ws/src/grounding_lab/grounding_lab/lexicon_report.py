@@ -148,7 +148,41 @@ def write(dirpath):
     L += ["## Cost growth", ""]
     L += growth_section(load(d / "growth" / "growth.json"))
     (d / "report.md").write_text("\n".join(L) + "\n")
+    (d / "headline.md").write_text("\n".join(headline(paper, m2m, load(d / "stage4" / "stage4.json"),
+                                                     load(d / "growth" / "growth.json"))) + "\n")
     return d / "report.md"
+
+
+def headline(paper, m2m, s4, growth):
+    """A few lines for results/report.md's section on issue 10 (the rest: generalisation/report.md)."""
+    L = []
+    for name, g in (("paper lexicon", paper), ("many-to-many lexicon", m2m)):
+        if g is None:
+            continue
+        fr = g["full_run"]["intervals"]
+        L.append(f"- {name}, all commands trained: closed loop after III {ci(fr['accuracy_after_III'])}, vision only "
+                 f"{ci(fr['vision_only_after_III'])}, language only {ci(fr['language_only_after_III'])}.")
+        for split, r in g["splits"].items():
+            if r.get("applicable"):
+                i = r["intervals"]
+                L.append(f"  - held out, {split}: {ci(i['held_out'])} (null, no abstract word learned: "
+                         f"{ci(i['stage_II_only_null'])}; vision only {ci(i['held_out_vision_only'])}); "
+                         f"verdict: {'generalises' if r['verdict']['generalises_beyond_null'] else 'not shown'}, "
+                         f"language {'needed' if r['verdict']['language_needed'] else 'not shown to be needed'}.")
+            else:
+                L.append(f"  - held out, {split}: not applicable ({r['reason']}).")
+    if s4:
+        i = s4["intervals"]
+        L.append(f"- stage IV ({', '.join(s4['new_actions'])} learned later): new commands without rehearsal "
+                 f"{ci(i['without_rehearsal_new'])}, with {ci(i['with_rehearsal_new'])}, from scratch "
+                 f"{ci(i['from_scratch_new'])}; old commands {ci(i['base_old'])} before, "
+                 f"{ci(i['without_rehearsal_old'])} / {ci(i['with_rehearsal_old'])} after (without / with rehearsal).")
+    if growth:
+        pts = growth["points"]
+        L.append("- cost growth (synthetic, " + ", ".join(
+            f"{q['tools']} tools: {1e3 * q['train_seconds'] / max(q['seed_epochs'], 1):.2f} ms per seed-epoch, "
+            f"accuracy {ci(q['accuracy_after_III'])}" for q in pts) + "); plot `generalisation/growth/growth.png`.")
+    return L
 
 
 if __name__ == "__main__":
