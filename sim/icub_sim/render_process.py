@@ -296,6 +296,8 @@ class RenderPool:
         self.settings = settings or RenderSettings()
         self.intrinsics = intrinsics or CameraIntrinsics()
         self.workers = [RenderProcess(self.settings, self.intrinsics) for _ in range(workers)]
+        self.frames_drawn = [0] * workers  # per worker, frames received from it
+        self._turn = 0  # the worker asked first next time
         self._queue: collections.deque = collections.deque()  # (worker, tag), oldest first
 
     def start(self) -> 'RenderPool':
@@ -324,11 +326,16 @@ class RenderPool:
         return any(not worker.in_flight and worker.ready() for worker in self.workers)
 
     def request(self, snapshot, tag=None) -> None:
-        idle = [worker for worker in self.workers if not worker.in_flight and worker.ready()]
+        # Round robin from the worker after the last one asked: workers take turns even when
+        # one alone could keep up, so each stays warm and their load is shared.
+        count = len(self.workers)
+        order = [self.workers[(self._turn + k) % count] for k in range(count)]
+        idle = [worker for worker in order if not worker.in_flight and worker.ready()]
         if not idle:
             raise RenderError('every render worker is busy')
         idle[0].request(snapshot)
         self._queue.append((idle[0], tag))
+        self._turn = (self.workers.index(idle[0]) + 1) % count
 
     def poll(self) -> bool:
         return bool(self._queue) and self._queue[0][0].poll()
@@ -338,7 +345,9 @@ class RenderPool:
         if not self._queue:
             raise RenderError('no frame was requested')
         worker, tag = self._queue.popleft()
-        return worker.receive(), tag
+        frame = worker.receive()
+        self.frames_drawn[self.workers.index(worker)] += 1
+        return frame, tag
 
     def render(self, snapshot, timeout: float = 10.0):
         """Blocking convenience for an idle pool: request, wait, receive the frame."""

@@ -12,14 +12,15 @@ def test_two_egl_workers_serve_frames_in_order_at_the_asked_pace():
     try:
         core.renderer.wait_ready()
         frames, start = [], time.monotonic()
-        while time.monotonic() - start < 2.0:
-            now = time.monotonic()
+        while len(frames) < 12 and time.monotonic() - start < 20.0:  # not a rate: a loaded
+            now = time.monotonic()                                    # machine may be slow
             core.advance(now)
             frame = core.service_camera(now, tag=now)
             if frame is not None:
                 frames.append(frame)
             time.sleep(0.005)
-        assert len(frames) >= 10  # 60 asked for; this asserts that both workers deliver, not a rate
+        assert len(frames) == 12
+        assert min(core.renderer.frames_drawn) >= 3  # both workers drew frames
         tags = [frame.tag for frame in frames]
         assert tags == sorted(tags) and len(set(tags)) == len(tags)
         assert all(frame.rgb.shape == (240, 320, 3) for frame in frames)

@@ -62,9 +62,10 @@ class BridgeConfig:
     camera_period: float = 1.0 / 15.0
     cull_hidden: bool = True
     # EGL on llvmpipe costs about 0.7 of a TinyRenderer frame's CPU and the detector is as
-    # exact on its frames (docs/world_and_bridge.md); two workers draw alternate frames.
+    # exact on its frames (docs/world_and_bridge.md). One worker keeps 15 Hz; 30 Hz needs
+    # two (a frame takes 36 ms of a core), each a second of CPU to start and 400 MB.
     renderer: str = 'egl'       # 'egl' (EGL plugin on Mesa llvmpipe) or 'tiny' (TinyRenderer)
-    render_workers: int = 2     # processes drawing alternate frames
+    render_workers: int = 1     # processes drawing alternate frames
     # Simulated seconds per wall-clock second: 1 is real time, 0.5 half speed, 2 twice as
     # fast. With use_sim_time the graph's clocks follow the physics (the bridge's /clock).
     real_time_factor: float = 1.0
