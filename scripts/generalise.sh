@@ -6,8 +6,8 @@
 # scratch), cost against lexicon size (12, 24, 48 tools), and the shipped many-to-many model
 # (models/many_to_many.pt + .npz: the many-to-many full run). Trainings run under nice 10.
 #
-#   scripts/generalise.sh                  # 25 seeds; held-out folds up to 1,500 epochs per stage,
-#                                          # the many-to-many full run up to 3,000 (the budget the shared
+#   scripts/generalise.sh                  # 25 seeds; held-out folds up to 600 epochs per stage,
+#                                          # the many-to-many full run up to 1,500 (the budget the shared
 #                                          # machine allowed; the paper lexicon's full run: the preset's 10,000)
 #   scripts/generalise.sh --quick          # CI size: 3 seeds, 300 epochs, into runs/generalise_quick
 #   scripts/generalise.sh --out DIR        # write somewhere else
@@ -30,8 +30,8 @@ cd "$ROOT"
 if [[ "$quick" == 1 ]]; then
   out="${out:-runs/generalise_quick}"; size=(--quick); growth_sizes=12,24; fold_epochs=(); m2m_full=()
 else
-  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48; fold_epochs=(--max-epochs 1500)
-  m2m_full=(--full-max-epochs 3000)
+  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48; fold_epochs=(--max-epochs 600)
+  m2m_full=(--full-max-epochs 1500)
 fi
 PY="$ROOT/.venv/bin/python"
 if [[ "$report_only" == 0 ]]; then
