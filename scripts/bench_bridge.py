@@ -132,12 +132,13 @@ def bridge_cpu_budget(samples=200):
     supply: physics per simulated second, one joint-state message, one image (+ info) message
     built and published over DDS with nobody subscribed (the serialising and handing over).
     """
+    import numpy as np
     from rclpy.node import Node
     from sensor_msgs.msg import CameraInfo, Image, JointState
+
     from icub_bridge.conversion import joint_state_msg
     from icub_ros.images import camera_info_msg, image_msg
     from icub_sim.world import World
-    import numpy as np
     world = World.create()
     try:
         world.run_for(0.1)

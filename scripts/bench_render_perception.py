@@ -14,7 +14,6 @@ a tool on the table) for docs/world_and_bridge.md.
 """
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -25,9 +24,10 @@ ARM_IN_VIEW = (-0.6, 0.5, 0.5, 1.5, 0.0, 0.0, 0.0)  # forearm and hand over the 
 
 def detector_rates(renderer, options):
     import numpy as np
+
+    from head_tracker.bench import TimedDetector, features_benchmark
     from icub_sim.robot import quiet_stdio
     from icub_sim.world import TABLE_TOP_Z, World
-    from head_tracker.bench import TimedDetector, features_benchmark
     from object_detector.calibrate import DEFAULT_MODEL_PATH
     from object_detector.detector import ObjectDetector
     from object_detector.shape_model import ShapeModel
@@ -59,6 +59,7 @@ def detector_rates(renderer, options):
 
 def save_render(renderer, folder):
     import cv2
+
     from icub_sim.robot import ARM_JOINTS, quiet_stdio
     from icub_sim.world import World
     with quiet_stdio():
