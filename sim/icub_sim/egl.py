@@ -3,8 +3,9 @@
 The pybullet wheel ships `eglRenderer`, a plugin that draws getCameraImage with OpenGL
 through a headless EGL context. Here there is no GPU, so Mesa's llvmpipe (Debian's
 libegl1, libegl-mesa0 and libgl1-mesa-dri; scripts/setup.sh installs them) rasterises on the
-CPU, with JIT-compiled SIMD shaders: a frame of the table view costs about half a
-TinyRenderer frame, once its shadow map is off (see disable_shadow_map).
+CPU, with JIT-compiled SIMD shaders: a frame of the table view with the arm in it costs
+about 0.7 of a TinyRenderer frame's CPU (36-39 against 50-55 ms), once its shadow map is off
+(see disable_shadow_map).
 
 Two things about the plugin decide how it is used:
 - it draws only bodies created after it was loaded, so World.create loads it right after
@@ -30,8 +31,8 @@ APT_PACKAGES = 'libegl1 libegl-mesa0 libgl1-mesa-dri'
 # TinyRenderer frames never had.
 SHADOW_FLAG_SYMBOL = b'useShadowMap'
 # llvmpipe rasterises with one thread per core unless LP_NUM_THREADS says otherwise. That
-# default is kept: a frame costs the same CPU with 1 or 2 threads (36.5 and 35.5 ms measured
-# in one run) and arrives sooner with 2 (median 153 against 212 ms on a loaded machine).
+# default is kept: a frame costs the same CPU with 1 or 2 threads (within 1 ms, three runs)
+# and arrived sooner with 2 in two runs of three on the loaded machine.
 
 
 class RendererUnavailable(RuntimeError):
