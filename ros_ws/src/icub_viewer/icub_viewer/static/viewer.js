@@ -124,9 +124,11 @@ const handlers = {
     while (drop < state.rows.length && state.rows[drop][0] < newest - window_s) drop++;
     if (drop) state.rows.splice(0, drop);
   },
-  outline(m) { state.outline = m; },
+  // Redraw at once: the next camera frame may be a while off (a slow graph), and an
+  // outline left from an older frame would point at where the tool was.
+  outline(m) { state.outline = m; drawPicture(pictures[0]); },
   rates(m) { state.rates = m; },
-  target(m) { state.target = m; },
+  target(m) { state.target = m; drawPicture(pictures[0]); },
   detector(m) {
     const seen = $('seen');
     seen.textContent = m.status === 'tool' ? `sees: ${m.words}` : `${m.words}${m.reason ? ': ' + m.reason : ''}`;
