@@ -21,7 +21,7 @@ from icub_recorder.episode_writer import EpisodeWriter, RecordingError
 from icub_recorder.outcome import OutcomeTracker
 from icub_recorder.schedule import ReplayTiming, parse_offered_qos, pass_length_ns
 from icub_recorder.schemas import SchemaError, message_class, ros2msg_schema
-from icub_recorder.topics import GRAPH_TOPICS, OfferedQos, qos_metadata, subscription_qos
+from icub_recorder.topics import GRAPH_TOPICS, OfferedQos, graph_topics, qos_metadata, subscription_qos
 
 VENV_BIN = ROOT / '.venv' / 'bin'
 
@@ -229,6 +229,16 @@ def test_subscription_qos_follows_the_publishers():
     assert parse_offered_qos(qos_metadata([best_effort])) == (False, False)
     assert parse_offered_qos(qos_metadata([OfferedQos(True, True)])) == (True, True)
     assert parse_offered_qos('') == (True, False)
+
+
+def test_a_namespaced_graph_is_recorded_in_its_namespace():
+    topics = graph_topics('/robot1/')
+    assert topics['/robot1/grounding/status'] == 'std_msgs/msg/String' and '/clock' in topics
+    assert not any(t.startswith('/grounding') for t in topics)
+    assert subscription_qos('/robot1/grounding/status', [], '/robot1').transient_local
+    assert subscription_qos('/robot1/grounding/command', [], '/robot1').reliable
+    with pytest.raises(ValueError, match='absolute'):
+        graph_topics('robot1')
 
 
 def test_replay_timing():

@@ -22,7 +22,7 @@ from pathlib import Path
 from .episode_writer import RecordingError
 from .outcome import OutcomeTracker
 from .schemas import SchemaError
-from .topics import GRAPH_TOPICS, OfferedQos, qos_metadata, subscription_qos
+from .topics import OfferedQos, contract_name, graph_topics, qos_metadata, subscription_qos
 
 DISCOVERY_PERIOD_S = 0.2
 
@@ -45,6 +45,8 @@ def parse_args(argv):
                         help='chunk compression (default none: the camera stream would cost a core)')
     parser.add_argument('--flush-period', type=float, default=1.0,
                         help='close the chunk in progress every S seconds, so a crash loses at most that')
+    parser.add_argument('--namespace', default='',
+                        help="the graph's namespace (__ns:=/robot1): its topics are recorded there")
     parser.add_argument('--discovery-timeout', type=float, default=5.0,
                         help='seconds to wait for a publisher of a topic that is not one of the graph\'s')
     parser.add_argument('--metadata', action='append', default=[], metavar='KEY=VALUE',
@@ -56,6 +58,10 @@ def parse_args(argv):
             parser.error(f'--metadata needs KEY=VALUE, got {item!r}')
     if args.commands < 0 or args.chunk_size < 1024 or args.flush_period <= 0:
         parser.error('--commands >= 0, --chunk-size >= 1024 and --flush-period > 0')
+    try:
+        args.known = graph_topics(args.namespace)
+    except ValueError as err:
+        parser.error(str(err))
     for topic in args.topics:
         if not topic.startswith('/'):
             parser.error(f'topics are absolute names (/icub/joint_states), got {topic!r}')
@@ -131,7 +137,7 @@ def run(args) -> int:
             self.files = files
             self.writer = files.open()
             self.started_wall_ns = time.time_ns()
-            self.wanted = {t: GRAPH_TOPICS.get(t) for t in (args.topics or GRAPH_TOPICS)}
+            self.wanted = {t: args.known.get(t) for t in (args.topics or args.known)}
             self.subscribed: dict[str, tuple[str, str]] = {}   # topic -> (type, offered QoS YAML)
             self.subscriptions_by_topic = {}
             self.tracker = OutcomeTracker()
@@ -163,16 +169,16 @@ def run(args) -> int:
                 offered = [OfferedQos(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
                                       p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL)
                            for p in self.get_publishers_info_by_topic(topic)]
-                qos = subscription_qos(topic, offered)
+                qos = subscription_qos(topic, offered, args.namespace)
                 if qos is not None:
                     self._subscribe(topic, type_name, qos, offered)
-            missing = [t for t in self.wanted if t not in self.subscribed and t not in GRAPH_TOPICS]
+            missing = [t for t in self.wanted if t not in self.subscribed and t not in args.known]
             waited = (time.time_ns() - self.started_wall_ns) * 1e-9
             if missing and waited > args.discovery_timeout:
                 self.fail(f'unknown topic {missing[0]}: not one of the graph\'s topics and no publisher '
                           f'of it appeared within {args.discovery_timeout:g} s')
             if args.ready_file and not [t for t in self.wanted if t not in self.subscribed
-                                        and t in GRAPH_TOPICS and graph_types.get(t)]:
+                                        and t in args.known and graph_types.get(t)]:
                 Path(args.ready_file).touch()
 
         def _subscribe(self, topic, type_name, qos, offered):
@@ -207,7 +213,7 @@ def run(args) -> int:
             except RecordingError as err:
                 self.fail(str(err))
                 return
-            if topic == '/grounding/status' and publish_time >= self.started_wall_ns:
+            if contract_name(topic, args.namespace) == '/grounding/status' and publish_time >= self.started_wall_ns:
                 self._on_status(data)
 
         def _on_status(self, data):

@@ -38,6 +38,21 @@ LATCHED_TOPICS = ('/grounding/status', '/object_detector/status', '/object_detec
 CAMERA_TOPICS = ('/icub/camera/image_raw', '/icub/camera/camera_info', '/icub/joint_states')
 
 
+def graph_topics(namespace: str = '') -> dict[str, str]:
+    """The graph's topics when it runs in `namespace` (`__ns:=/robot1`): every name moves
+    with it but /clock, which is global as ROS's clock topic is."""
+    prefix = namespace.rstrip('/')
+    if prefix and not prefix.startswith('/'):
+        raise ValueError(f'a namespace is absolute (/robot1), got {namespace!r}')
+    return {(topic if topic == '/clock' else prefix + topic): kind for topic, kind in GRAPH_TOPICS.items()}
+
+
+def contract_name(topic: str, namespace: str = '') -> str:
+    """'/robot1/grounding/status' in namespace '/robot1' -> '/grounding/status'."""
+    prefix = namespace.rstrip('/')
+    return topic[len(prefix):] if prefix and topic.startswith(prefix + '/') else topic
+
+
 @dataclass(frozen=True)
 class SubscriptionQos:
     reliable: bool
@@ -52,10 +67,11 @@ class OfferedQos:
     transient_local: bool
 
 
-def subscription_qos(topic: str, offered: list[OfferedQos]) -> SubscriptionQos | None:
+def subscription_qos(topic: str, offered: list[OfferedQos], namespace: str = '') -> SubscriptionQos | None:
     """The QoS to record `topic` with, rosbag2's rule: reliable only if every publisher is
     (a reliable reader cannot match a best-effort writer), transient local only if every
     publisher is. None when the publishers are not known yet and the topic needs them."""
+    topic = contract_name(topic, namespace)
     if topic in EVENT_TOPICS and not offered:
         return SubscriptionQos(reliable=True, transient_local=False)
     if topic in LATCHED_TOPICS and not offered:
