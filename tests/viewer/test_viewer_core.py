@@ -100,6 +100,8 @@ def test_joint_sampler_downsamples_and_holds_the_last_command():
     for t in range(2, 30):
         sampler.measure(t * 0.1, names, positions)
     assert len(sampler.window) == 10
+    assert sampler.measure(0.5, names, positions) is not None  # a restarted clock: a new plot
+    assert len(sampler.window) == 1
 
 
 def test_the_outline_is_the_largest_blob_of_the_segmented_image():

@@ -191,7 +191,6 @@ class ViewerNode(Node):
         publisher.publish(String(data=request.text))
         self.get_logger().info(f'tab: {request.kind} {request.text!r}')
 
-
     def destroy_node(self):
         self.server.stop()
         return super().destroy_node()

@@ -43,7 +43,9 @@ class JointSampler:
 
     def measure(self, t: float, names, positions) -> list | None:
         """The new row, or None when it is too soon after the last one (or joints are missing)."""
-        if t - self._last_t < self.period * 0.999:
+        if t < self._last_t:  # the clock went back (a restarted simulation): a new plot
+            self.window.clear()
+        elif t - self._last_t < self.period * 0.999:
             return None
         index = {name: i for i, name in enumerate(names)}
         if len(positions) != len(names) or not all(name in index for name in self.joints):

@@ -106,6 +106,7 @@ function quoted(command) { return command === '' ? '(empty command)' : `"${comma
 const handlers = {
   hello(m) {
     state.hello = m;
+    state.rows = [];  // a (re)connected tab gets the node's whole window next
     const picker = $('tool-picker');
     picker.replaceChildren(...[...m.tools, 'NONE'].map(name => new Option(name, name)));
     const names = [...m.arm_joints, ...m.head_joints];
@@ -117,6 +118,8 @@ const handlers = {
     state.trajectoryCanvases = m.arm_joints.map(name => ({ name, canvas: makeCanvas(trajectory, 250, 110) }));
   },
   joints(m) {
+    const last = state.rows.length ? state.rows[state.rows.length - 1][0] : -Infinity;
+    if (m.rows.length && m.rows[0][0] < last) state.rows = [];  // the clock went back: a new plot
     state.rows.push(...m.rows);
     const window_s = state.hello ? state.hello.window_s : 10;
     const newest = state.rows.length ? state.rows[state.rows.length - 1][0] : 0;
