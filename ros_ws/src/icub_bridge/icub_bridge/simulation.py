@@ -17,7 +17,7 @@ from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TIME_STEP, World
 from icub_sim.lexicon import load_lexicon, repo_root
 
-from .commands import (CommandError, JointCommand, ObjectCommand, parse_object_command,
+from .commands import (RobotCommandError, JointCommand, ObjectCommand, parse_object_command,
                        validate_joint_command)
 
 # The right hand at the lexicon's home (-0.29, 0.16, 0.0) with the Table 1 orientation,
@@ -161,7 +161,7 @@ class BridgeCore:
         return command
 
     def place_object(self, text: str) -> ObjectCommand:
-        """Apply a /sim/object string; CommandError (a ValueError) if malformed or off the table."""
+        """Apply a /sim/object string; RobotCommandError (a ValueError) if malformed or off the table."""
         command = parse_object_command(text, self.world.lexicon.object_words)
         if command.tool is None:
             self.world.clear_tool()
@@ -171,14 +171,14 @@ class BridgeCore:
 
     def grip(self, text: str) -> str:
         """Apply a grasp string: `power` or `precision` takes the tool into the hand,
-        `release` puts it back on the table. CommandError if it cannot be done now."""
+        `release` puts it back on the table. RobotCommandError if it cannot be done now."""
         word = text.strip().lower()
         try:
             if word == 'release':
                 return 'released' if self.world.release_tool() else 'nothing to release'
             self.world.grasp_tool(word)
         except ValueError as err:
-            raise CommandError(str(err)) from None
+            raise RobotCommandError(str(err)) from None
         return f'{self.world.tool_name} in a {word} grip'
 
     # --- state --------------------------------------------------------------------------
