@@ -46,8 +46,11 @@ def browser():
 @pytest.fixture(scope='module')
 def page(browser, viewer_url):
     tab = browser.new_page()
+    errors = []
+    tab.on('pageerror', lambda err: errors.append(str(err)))
     tab.goto(viewer_url)
-    return tab
+    yield tab
+    assert errors == []  # the page's script never threw
 
 
 def stats(tab) -> dict:
