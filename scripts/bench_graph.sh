@@ -5,6 +5,7 @@
 #   scripts/bench_graph.sh --viewer [--rounds R] [--repeats N]   joint-state rate and command
 #       latency with the viewer (node + a headless Chromium tab) off and on, alternating, one run
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n '2,6p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 LOG_DIR="${BENCH_LOG_DIR:-$ROOT/out/logs-bench}"
