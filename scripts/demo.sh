@@ -71,7 +71,10 @@ for _ in $(seq 900); do
 done
 [[ -f "$ready" ]] || { echo "demo: the graph is not up after 90 s" >&2; exit 1; }
 if [[ $VIEW == 1 ]]; then
-  "$ROOT/.venv/bin/icub_viewer" --ros-args -p port:="${VIEW_PORT:-8080}" >"$LOG_DIR/icub_viewer.log" 2>&1 &
+  viewer_params=()  # a model's YAML may give the viewer its lexicon and data set (/**/icub_viewer)
+  [[ -n "$MODEL_PARAMS" ]] && viewer_params=(--params-file "$MODEL_PARAMS")
+  "$ROOT/.venv/bin/icub_viewer" --ros-args -p port:="${VIEW_PORT:-8080}" "${viewer_params[@]}" \
+    >"$LOG_DIR/icub_viewer.log" 2>&1 &
   VIEWER_PID=$!
   for _ in $(seq 300); do grep -q "viewer at" "$LOG_DIR/icub_viewer.log" && break; sleep 0.1; done
   grep -o "viewer at http://[^ ]*" "$LOG_DIR/icub_viewer.log" | sed 's/^/demo: /' \

@@ -25,7 +25,7 @@ from icub_ros.images import ImageConversionError, image_to_rgb
 from icub_ros.stamps import stamp_seconds
 from icub_ros.throttle import ThrottledWarnings
 from icub_ros.node_main import StartupError, main_for
-from icub_sim.lexicon import load_lexicon
+from icub_sim.lexicon import LexiconError, load_lexicon
 
 from .protocol import Request
 from .server import ServerStartError, ViewerServer
@@ -52,6 +52,7 @@ class ViewerNode(Node):
                                     minimum=1, maximum=100)
         dataset = declare('dataset', str(paths.share_file('grounding_net', paths.DATASET)),
                           'data set with the trained trajectories drawn after a command')
+        lexicon_path = declare('lexicon_path', '', "lexicon whose tools the picker offers ('': the default)")
         self.trained = self._trained(dataset)
         self.joints = JointSampler(plot_rate, window_s)
         self.statuses = StatusLog()
@@ -60,7 +61,10 @@ class ViewerNode(Node):
 
         self.command_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
         self.object_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
-        tools = load_lexicon().object_words
+        try:
+            tools = load_lexicon(lexicon_path or None).object_words
+        except LexiconError as err:
+            raise StartupError(str(err)) from None
         self.server = ViewerServer(
             host, port, tools, self.on_request, window_rows=self.joints.window.maxlen,
             hello={'tools': list(tools), 'arm_joints': list(ARM_JOINTS), 'head_joints': list(HEAD_JOINTS),
