@@ -31,8 +31,8 @@ APT_PACKAGES = 'libegl1 libegl-mesa0 libgl1-mesa-dri'
 # TinyRenderer frames never had.
 SHADOW_FLAG_SYMBOL = b'useShadowMap'
 # llvmpipe rasterises with one thread per core unless LP_NUM_THREADS says otherwise. That
-# default is kept: a frame costs the same CPU with 1 or 2 threads (within 1 ms, three runs)
-# and arrived sooner with 2 in two runs of three on the loaded machine.
+# default is kept: a frame costs no more CPU with 2 threads than with 1 (31.5-39.0 against
+# 36.5-38.5 ms) and arrived sooner with 2 in three runs of four on the loaded machine.
 
 
 class RendererUnavailable(RuntimeError):
