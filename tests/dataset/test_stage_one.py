@@ -62,7 +62,7 @@ def test_split_stage_one_is_teacher_forced_and_paired_is_the_file(dataset):
     assert config.closed_loop_training and not cfg.closed_loop_training and pats.static.shape[0] == 24
     _, cfg2 = stage_one.stage_patterns(dataset, config, 2, lower, upper)
     assert cfg2.closed_loop_training
-    paired, _ = stage_one.stage_patterns(dataset, get_preset("default"), 1, lower, upper)
+    paired, _ = stage_one.stage_patterns(dataset, get_preset("default", stage_one="paired"), 1, lower, upper)
     assert paired.static.shape[0] == 12 and torch.all(paired.static[:, IN_FEATURES].sum(1) > 0)
     with pytest.raises(ValueError, match="stage_one"):
         get_preset("default", stage_one="halved")

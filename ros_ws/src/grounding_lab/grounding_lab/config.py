@@ -105,7 +105,7 @@ PAPER = Config(preset="paper", normalisation="urdf", closed_loop_training=False,
 # docs/network.md.
 DEFAULT = Config(preset="default", normalisation="data", closed_loop_training=True,
                  proprio_noise=0.0, motor_mse_threshold=0.0025, optimizer="adam",
-                 learning_rate=0.01, motor_loss_weight=4.0)
+                 learning_rate=0.01, motor_loss_weight=4.0, stage_one="split")
 
 PRESETS = {"paper": PAPER, "default": DEFAULT}
 
