@@ -173,7 +173,15 @@ def evaluate_split(base, folds, fold_weights):
         cond["trained_commands"].append(trials(run, 3, kept))
         per_fold.append({"held_out": fold_name(fold), "accuracy": float(got.mean()),
                          "vision_only": float(cond["held_out_vision_only"][-1].mean())})
-    per_seed = {k: np.concatenate(v, axis=1).mean(1) for k, v in cond.items()}
+    out = combine({k: [x.tolist() for x in v] for k, v in cond.items()}, per_fold)
+    return out
+
+
+def combine(fold_trials, folds):
+    """Per-seed figures, intervals, paired tests and verdict from every fold's (S, n) trial
+    results ({condition: [per fold (S, n) lists]}): parts of one split run in several
+    processes (--folds) combine into the same figures as one run."""
+    per_seed = {k: np.concatenate([np.asarray(x, float) for x in v], axis=1).mean(1) for k, v in fold_trials.items()}
     out = {"per_seed": {k: np.round(v, 6).tolist() for k, v in per_seed.items()},
            "intervals": {k: stats.t_interval(v) for k, v in per_seed.items()},
            "tests": {"held_out_vs_stage_II_only_null": stats.paired_test(per_seed["held_out"],
@@ -184,7 +192,7 @@ def evaluate_split(base, folds, fold_weights):
                                                                     per_seed["held_out_language_only"]),
                      "held_out_vs_in_sample": stats.paired_test(per_seed["held_out"],
                                                                 per_seed["in_sample_reference"])},
-           "folds": per_fold}
+           "folds": folds, "fold_trials": fold_trials}
     out["verdict"] = verdict(out["tests"])
     return out
 
@@ -217,10 +225,8 @@ def whole_run_figures(base):
 
 
 def reused_full_run(path, dataset, config):
-    """The stage results of a full run saved before (same lexicon and config), to start folds from."""
+    """The stage results of a full run saved before (same lexicon), to start folds from."""
     blob = checkpoint.read(path, dataset["lexicon"])
-    if Config.from_dict(blob["config"]) != config:
-        raise SystemExit(f"{path} was trained with another config; run without --reuse")
     dtype = getattr(torch, config.dtype)
     results = [SimpleNamespace(w_in=st["w_in"].to(dtype), w_out=st["w_out"].to(dtype)) for st in blob["stages"]]
     meta = json.loads((Path(path).parent / "metrics.json").read_text())
@@ -228,7 +234,7 @@ def reused_full_run(path, dataset, config):
 
 
 def run_all(data_path, out, quick=False, splits=("loo", "tool_pairs", "basic_pairs"), max_epochs=None, log=print,
-            full_max_epochs=None, reuse=False):
+            full_max_epochs=None, reuse=False, fold_range=None):
     """full_max_epochs: the full run's epoch cap per stage (default: the preset's); reuse: start
     from OUT/runs/full saved by an earlier call with the same config instead of training it."""
     pin_fused_libraries()
@@ -236,6 +242,9 @@ def run_all(data_path, out, quick=False, splits=("loo", "tool_pairs", "basic_pai
     config = get_preset("default", data_path=str(data_path), **(QUICK if quick else {}))
     if full_max_epochs:
         config = replace(config, max_epochs=full_max_epochs)
+    if reuse:      # the folds continue the saved run: its config (the preset may have changed since)
+        path = Path(out) / "runs" / "full" / "checkpoint.pt"
+        config = Config.from_dict(checkpoint.read(path, dataset["lexicon"])["config"])
     max_epochs = max_epochs or config.max_epochs
     lower, upper = normalisation_limits(dataset, config)
     out = Path(out)
@@ -252,6 +261,8 @@ def run_all(data_path, out, quick=False, splits=("loo", "tool_pairs", "basic_pai
               "full_train_seconds": m["train_seconds"], "splits": {}}
     for split in splits:
         reason, folds = split_folds(dataset, split)
+        if fold_range is not None:
+            folds = folds[fold_range]
         if reason:
             result["splits"][split] = {"applicable": False, "reason": reason}
             log(f"{split}: not applicable ({reason})")
@@ -279,6 +290,8 @@ def main(argv=None):
     p.add_argument("--max-epochs", type=int, help="epoch cap of the held-out folds' stages (default: the preset's)")
     p.add_argument("--splits", default="loo,tool_pairs,basic_pairs")
     p.add_argument("--full-max-epochs", type=int, help="epoch cap of the full run's stages (default: the preset's)")
+    p.add_argument("--folds", help="START:STOP, only these folds of each split (with --reuse: parts of a split "
+                   "in several processes; lexicon_report combines them)")
     p.add_argument("--reuse", action="store_true", help="start the folds from OUT/runs/full (same config) "
                    "instead of training it: splits can run in separate processes")
     a = p.parse_args(argv)
@@ -286,9 +299,12 @@ def main(argv=None):
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
     splits = tuple(a.splits.split(","))
-    r = run_all(a.data, a.out, a.quick, splits, a.max_epochs, log, a.full_max_epochs, a.reuse)
+    fold_range = slice(*map(int, a.folds.split(":"))) if a.folds else None
+    r = run_all(a.data, a.out, a.quick, splits, a.max_epochs, log, a.full_max_epochs, a.reuse, fold_range)
     Path(a.out).mkdir(parents=True, exist_ok=True)
     name = "generalisation.json" if not a.reuse else f"generalisation_{'_'.join(splits)}.json"
+    if a.folds:
+        name = name.replace(".json", f"_folds{a.folds.replace(':', '-')}.json")
     (Path(a.out) / name).write_text(json.dumps(r, indent=1))
     log(f"wrote {Path(a.out) / name}")
     return 0

@@ -35,10 +35,23 @@ def load_generalisation(folder):
     parts = [json.loads(f.read_text()) for f in sorted(folder.glob("generalisation*.json"))]
     if not parts:
         return None
-    merged = dict(parts[0], splits=dict(parts[0]["splits"]))
-    for part in parts[1:]:
-        merged["splits"].update(part["splits"])
+    from .generalisation import combine
+    merged = dict(parts[0], splits={})
+    for part in parts:
         merged["fold_max_epochs"] = part["fold_max_epochs"]
+        for split, r in part["splits"].items():
+            have = merged["splits"].get(split)
+            if have is None or not r.get("applicable"):
+                merged["splits"][split] = r
+                continue
+            # the same split's folds from several processes: combine their trials
+            trials = {k: have["fold_trials"][k] + r["fold_trials"][k] for k in r["fold_trials"]}
+            both = combine(trials, have["folds"] + r["folds"])
+            both.update(applicable=True, folds_n=have["folds_n"] + r["folds_n"],
+                        networks=have["networks"] + r["networks"], seconds=have["seconds"] + r["seconds"],
+                        converged_stage_III=have["converged_stage_III"] + r["converged_stage_III"],
+                        seed_epochs=have["seed_epochs"] + r["seed_epochs"])
+            merged["splits"][split] = both
     return merged
 
 
