@@ -326,3 +326,26 @@ def test_a_stalled_runner_does_not_mistake_its_own_stall_for_a_silent_robot(runn
     hear_robot(runner, 2.0, runner.execution.setpoints[-1])
     effects = run_for(runner, 2.0, 0.5)
     assert not statuses(effects, 'aborted') and runner.execution.step > step
+
+
+def test_a_lagging_detector_s_old_frames_never_settle_the_scene(runner):
+    """Stale frames (stamped before the change) keep saying KNIFE for longer than the
+    same-scene settle time: they do not count; the first frames after it do."""
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    runner.on_scene_change(1.0)                                  # SAW placed at t = 1 s
+    assert runner.on_command(1.0, 'CUT SAW') == []
+    now = 1.0
+    while now < 4.0:                                             # 3 s of the old frames
+        now += 0.07
+        runner.on_frame(now - 2.5)                               # taken 2.5 s ago
+        runner.on_features(now, DATASET['features']['KNIFE'])
+        hear_robot(runner, now)
+        assert not statuses(runner.on_tick(now), 'accepted'), f'latched an old frame at {now:.2f}'
+    while not statuses(effects := runner.on_tick(now), 'accepted') and now < 6.0:
+        now += 0.07
+        runner.on_frame(now - 0.1)                               # now frames after the change
+        runner.on_features(now, DATASET['features']['SAW'])
+        hear_robot(runner, now)
+    assert statuses(effects, 'accepted') and runner.execution.command.text == 'CUT SAW'
+    np.testing.assert_array_equal(runner.execution.features, np.round(DATASET['features']['SAW']))

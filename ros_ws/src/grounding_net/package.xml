@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>grounding_lab</exec_depend>
   <exec_depend>icub_ros</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import re
 
+from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -20,6 +21,7 @@ from grounding_lab.data import DatasetError, load_dataset
 from icub_ros import paths, qos
 from icub_ros.node_main import StartupError, main_for
 from icub_ros.params import declare
+from icub_ros.stamps import stamp_seconds
 from icub_ros.throttle import ThrottledWarnings
 from icub_sim.robot import ARM_JOINTS
 
@@ -77,6 +79,9 @@ class GroundingNode(Node):
         self.create_subscription(String, 'sim/object', self.on_scene_change, qos.COMMAND)
         self.create_subscription(String, 'grounding/command', self.on_command, COMMAND_QUEUE)
         self.create_subscription(JointState, 'icub/joint_states', self.on_joint_states, qos.SENSOR_SUBSCRIBER)
+        # The detector's target (a blob's centroid) goes out just before the features of the same
+        # frame, with the frame's stamp: which scene the next features belong to.
+        self.create_subscription(PointStamped, 'object_detector/target', self.on_target, qos.SENSOR_SUBSCRIBER)
         self.create_subscription(Float32MultiArray, 'object_detector/features', self.on_features, qos.LATEST)
         self.create_timer(TICK_PERIOD_S, self.on_tick)
 
@@ -92,6 +97,9 @@ class GroundingNode(Node):
             self._warn(f'joint_states {NUMBERS.sub("#", str(err))[:40]}', f'ignoring a joint state on {topic}: {err}')
             effects = err.effects  # a non-finite state aborts the command in flight
         self.apply(effects)
+
+    def on_target(self, msg: PointStamped) -> None:
+        self.runner.on_frame(stamp_seconds(msg.header.stamp))
 
     def on_features(self, msg: Float32MultiArray) -> None:
         try:

@@ -56,6 +56,11 @@ class RunnerConfig:
     settle_count: int = 3
     settle_time: float = 1.0        # s
     same_scene_settle: float = 1.5  # s
+    # Where the detector says which frame it saw a tool in (its target's stamp, heard just
+    # before the features of that frame), a tool's features count only from frames stamped
+    # frame_margin after the change: the bridge may apply a placement a little after the
+    # network hears it.
+    frame_margin: float = 0.3       # s
     scene_timeout: float = 10.0     # s
     # Flood policy: a token bucket of answers; commands beyond it are counted, not answered.
     answer_rate: float = 100.0      # answers per second, sustained
@@ -124,6 +129,7 @@ class SceneWatch:
         self.run_value = None                  # the features heard since the change ...
         self.run_length = 0                    # ... this many times in a row ...
         self.run_since = 0.0                   # ... since then
+        self.frame_stamp: float | None = None  # s, of the latest frame the detector found a blob in
 
     @property
     def settled(self) -> bool:
@@ -137,6 +143,9 @@ class SceneWatch:
     def on_features(self, now: float, value) -> None:
         if self.settled:
             return
+        if value is not None and self.frame_stamp is not None and (
+                self.frame_stamp < self.changed_at + self.config.frame_margin):
+            return  # the detector is still on frames taken before the change (a lagging detector)
         if self.run_length and _same(value, self.run_value):
             self.run_length += 1
         else:
@@ -205,6 +214,10 @@ class CommandRunner:
         else:
             raise InputError(f'features of {values.size} values, not all finite')
         self.scene.on_features(now, self.features.value)
+
+    def on_frame(self, stamp_s: float) -> None:
+        """The stamp (graph time) of the frame the detector's next features come from."""
+        self.scene.frame_stamp = float(stamp_s)
 
     def on_scene_change(self, now: float) -> None:
         """A tool was placed or the table cleared (sim/object): the features heard so far
