@@ -297,7 +297,7 @@ def _expectations() -> dict:
 def test_malformed_messages_are_refused_with_a_throttled_warning_and_nothing_moves(live):
     live.place('NONE', None)                      # no target: the head has no reason to move
     time.sleep(1.0)
-    setpoints_before = len(live.setpoints)
+    setpoints_before = len([m for _, m in list(live.setpoints) if m.header.frame_id != 'malformed-test'])
     heard_on_head = live.client.collect(JointState, '/icub/head/command', COMMAND)
     arm_before = live.arm_position()
     publishers = {}
@@ -342,7 +342,8 @@ def test_malformed_messages_are_refused_with_a_throttled_warning_and_nothing_mov
     assert not failures, '\n'.join(failures)
     head_commands = [m for _, m in heard_on_head if m.header.frame_id != 'malformed-test']  # not ours
     assert not head_commands, 'the head was commanded'
-    assert len(live.setpoints) == setpoints_before, 'an arm set-point went out'
+    setpoints = [m for _, m in list(live.setpoints) if m.header.frame_id != 'malformed-test']  # not ours
+    assert len(setpoints) == setpoints_before, 'an arm set-point went out'
     # The bridge's own joint states (not ours) show the arm where it was.
     time.sleep(0.3)
     assert float(np.abs(live.arm_position() - arm_before).max()) < 0.01
