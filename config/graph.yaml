@@ -20,7 +20,9 @@
     # step_period) and settles in the last third, so the joints the next step reads are the
     # set-point, as the network's own output was when it was trained closed loop.
     arm_move_time: 0.2
-    camera_rate: 15.0
+    camera_rate: 15.0          # 30.0 with render_workers: 2 where two free cores allow it (docs/world_and_bridge.md)
+    renderer: egl
+    render_workers: 1
     joint_state_rate: 100.0
 
 /**/grounding_net:

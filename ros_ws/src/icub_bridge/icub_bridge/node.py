@@ -25,7 +25,7 @@ from icub_sim.robot import DEFAULT_MODEL
 
 from .commands import RobotCommandError
 from .conversion import ConversionError, joint_command_from_msg, joint_state_msg
-from .simulation import NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
+from .simulation import MAX_RENDER_WORKERS, NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
 
 RENDER_RESTART_PERIOD_S = 5.0
 REFUSAL_PERIOD_S = 5.0
@@ -48,6 +48,11 @@ class ICubBridge(Node):
             neck_duration=param('neck_move_time', 0.75, 's: the neck reaches a set-point in this', minimum=0.0),
             camera_period=1.0 / param('camera_rate', 15.0, 'Hz: camera frames', minimum=0.1, maximum=240.0),
             cull_hidden=param('cull_hidden_meshes', True, 'skip meshes the eye cannot see when rendering'),
+            renderer=param('renderer', BridgeConfig.renderer,
+                           "camera renderer: 'egl' (PyBullet's EGL plugin on Mesa) or 'tiny' (TinyRenderer)"),
+            render_workers=param('render_workers', BridgeConfig.render_workers,
+                                 'render processes drawing alternate frames (2 for a 30 Hz camera)',
+                                 minimum=1, maximum=MAX_RENDER_WORKERS),
             real_time_factor=param('real_time_factor', 1.0, 'simulated seconds per wall second (0.5: half '
                                    'speed); rates below are per simulated second', minimum=0.01, maximum=100.0))
         # Rates are per simulated second: at half speed the camera and the joint stream go out
