@@ -88,6 +88,11 @@ def generalisation_section(name, g):
     for split, r in g["splits"].items():
         if r.get("applicable"):
             v = r["verdict"]
+            below = r["tests"]["held_out_vs_stage_II_only_null"]
+            if below["p"] < 0.05 and below["mean_difference"] < 0:
+                L.append(f"- {split}: the held-out commands are **significantly worse than the null** (the same networks "
+                         f"before any abstract word): {p(below)}. Learning the abstract word on the other tools pulls "
+                         "the never-heard command towards their actions instead of composing it with the tool seen.")
             L.append(f"- {split}: generalisation beyond the null **{'shown' if v['generalises_beyond_null'] else 'not shown'}**; "
                      f"language needed (beats vision only) **{'shown' if v['language_needed'] else 'not shown'}**. "
                      "Per fold: " + ", ".join(f"{f['held_out']} {pct(f['accuracy'])}" for f in r["folds"]) + ".")
