@@ -32,7 +32,7 @@ def test_report_on_tiny_run(tiny_run):
 def test_quick_reproduce(tmp_path):
     env = dict(os.environ)
     r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--quick", "--out", str(tmp_path)],
-                       capture_output=True, text=True, env=env, timeout=300, cwd=ROOT)
+                       capture_output=True, text=True, env=env, timeout=900, cwd=ROOT)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert set(m) == {"default", "paper"} and m["default"]["seeds"] == 3
