@@ -37,7 +37,7 @@ class NormalisationRange:
     def from_robot(cls, robot, joints, preset: str = PAPER_PRESET) -> 'NormalisationRange':
         """The `paper` preset: the robot's URDF limits for `joints`."""
         limits = [robot.limits(name) for name in joints]
-        return cls(preset, tuple(float(l) for l, _ in limits), tuple(float(u) for _, u in limits))
+        return cls(preset, tuple(float(low) for low, _ in limits), tuple(float(up) for _, up in limits))
 
     @classmethod
     def around(cls, joints_rad, margin: float, preset: str) -> 'NormalisationRange':

@@ -46,7 +46,7 @@ def test_silent_inputs_and_errors(dataset, split):
         assert pats.static[k, IN_FEATURES].tolist() == dataset["features"][seqs[k]["tool"]]
         assert torch.allclose(pats.joints[k], pats.joints[k, :1].expand(13, 7))                   # ... arm still
     firsts = [s for s in dataset["sequences"] if s["stage"] == 1]
-    for k, s in enumerate(firsts):                                                               # actions: recorded joints
+    for k, s in enumerate(firsts):  # actions: recorded joints
         assert seqs[k]["joints_rad"] == s["joints_rad"]
         assert seqs[n + k]["joints_rad"][5] == s["joints_rad"][0]                                # home row
     joints, features = OUT_SLICES["joints"], OUT_SLICES["features"]

@@ -46,7 +46,8 @@ def test_quick_reproduce(tmp_path):
         assert set(pe["per_seed"]) == {"trained", "untrained", "stage_I_only", "shuffled_labels"}
         for row in pe["claims"]:
             # 3 seeds: the smallest two-sided Wilcoxon p is 0.25, so nothing can be shown
-            assert row["verdict"] == "not shown" and set(row["tests"]) == {"untrained", "stage_I_only", "shuffled_labels"}
+            assert row["verdict"] == "not shown"
+            assert set(row["tests"]) == {"untrained", "stage_I_only", "shuffled_labels"}
             assert f"| {row['claim']} |" in report
     assert len(ev["sensitivity"]["points"]) == 2
 

@@ -46,7 +46,8 @@ def test_a_lexicon_that_repeats_a_basic_word_allows_held_out_basic_pairs():
 def test_stage_four_adds_the_last_action_of_each_class():
     assert stage4.new_actions(PAPER) == ['PAINT', 'SCRAWL']
     old = stage4.split_dataset(PAPER, ['PAINT', 'SCRAWL'])
-    assert {s['action'] for s in old['sequences']} == {a['name'] for a in PAPER['lexicon']['actions']} - {'PAINT', 'SCRAWL'}
+    paper_actions = {a['name'] for a in PAPER['lexicon']['actions']}
+    assert {s['action'] for s in old['sequences']} == paper_actions - {'PAINT', 'SCRAWL'}
     assert old['action_words'] == PAPER['action_words']          # the layout keeps the new words' units
 
 

@@ -22,14 +22,14 @@ MANY = load_dataset(ROOT / 'data' / 'dataset_many_to_many.json')
 def test_widths_and_slices_come_from_the_lexicon(dataset):
     lex = load_lexicon(ROOT / 'data' / ('lexicon.json' if dataset is PAPER else 'lexicon_many_to_many.json'))
     lay = Layout.of(dataset)
-    A, O = len(lex.actions) + len(lex.abstract_words), len(lex.tools)
-    assert (lay.n_action, lay.n_object, lay.n_joint) == (A, O, len(dataset['joint_names']))
+    n_words, n_tools = len(lex.actions) + len(lex.abstract_words), len(lex.tools)
+    assert (lay.n_action, lay.n_object, lay.n_joint) == (n_words, n_tools, len(dataset['joint_names']))
     ins = lay.inputs
-    assert [s.stop - s.start for s in ins.values()] == [A, lay.n_joint, O, lay.n_feature, lay.n_joint]
+    assert [s.stop - s.start for s in ins.values()] == [n_words, lay.n_joint, n_tools, lay.n_feature, lay.n_joint]
     assert ins['state'].stop == lay.n_in and lay.outputs['features'].stop == lay.n_out
     x = input_vector(dataset, 'USE', lex.tools[-1].name, lex.tools[-1].name, lay)
     assert x[ins['action']].argmax() == dataset['action_words'].index('USE')
-    assert x[ins['object']].argmax() == O - 1 and x[-1] == 1.0
+    assert x[ins['object']].argmax() == n_tools - 1 and x[-1] == 1.0
 
 
 def test_a_many_to_many_network_is_sized_trained_and_exported_by_its_lexicon(tmp_path):

@@ -144,7 +144,8 @@ def main(argv=None):
     Path(a.out).mkdir(parents=True, exist_ok=True)
     (Path(a.out) / "stage4.json").write_text(json.dumps(r, indent=1))
     i = r["intervals"]
-    log(f"new words: without rehearsal {i['without_rehearsal_new']['mean']:.3f}, with {i['with_rehearsal_new']['mean']:.3f}, "
+    log(f"new words: without rehearsal {i['without_rehearsal_new']['mean']:.3f}, "
+        f"with {i['with_rehearsal_new']['mean']:.3f}, "
         f"scratch {i['from_scratch_new']['mean']:.3f}; old: base {i['base_old']['mean']:.3f}, without "
         f"{i['without_rehearsal_old']['mean']:.3f}, with {i['with_rehearsal_old']['mean']:.3f}")
     return 0

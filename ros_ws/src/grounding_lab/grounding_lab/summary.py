@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .claims import AGREES
-from .report import ci, pct
+from .report import pct
 
 TARGETS = {"after_II": 0.92, "after_III": 0.95}
 NULL_NAMES = {"untrained": "untrained", "stage_I_only": "stage I only", "shuffled_labels": "shuffled labels"}

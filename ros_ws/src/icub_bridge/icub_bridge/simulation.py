@@ -12,13 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from icub_sim.camera import RENDERERS
+from icub_sim.lexicon import load_lexicon, repo_root
 from icub_sim.render_process import RenderPool, RenderSettings
 from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS
 from icub_sim.world import TIME_STEP, World
-from icub_sim.lexicon import load_lexicon, repo_root
 
-from .commands import (RobotCommandError, JointCommand, ObjectCommand, parse_object_command,
-                       validate_joint_command)
+from .commands import JointCommand, ObjectCommand, RobotCommandError, parse_object_command, validate_joint_command
 
 # The right hand at the lexicon's home (-0.29, 0.16, 0.0) with the Table 1 orientation,
 # from damped least-squares IK on the 7 arm joints (torso at zero), started mid-range;

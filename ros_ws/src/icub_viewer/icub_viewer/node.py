@@ -22,15 +22,23 @@ from std_msgs.msg import String
 
 from icub_ros import params, paths, qos
 from icub_ros.images import ImageConversionError, image_to_rgb
+from icub_ros.node_main import StartupError, main_for
 from icub_ros.stamps import stamp_seconds
 from icub_ros.throttle import ThrottledWarnings
-from icub_ros.node_main import StartupError, main_for
 from icub_sim.lexicon import LexiconError, load_lexicon
 
 from .protocol import Request
 from .server import ServerStartError, ViewerServer
-from .views import (ARM_JOINTS, HEAD_JOINTS, JointSampler, StatusLog, blob_outline, detector_view,
-                    load_trained, trajectory_view)
+from .views import (
+    ARM_JOINTS,
+    HEAD_JOINTS,
+    JointSampler,
+    StatusLog,
+    blob_outline,
+    detector_view,
+    load_trained,
+    trajectory_view,
+)
 
 CAMERA, SEGMENTED = b'\x00', b'\x01'  # first byte of a binary frame: which picture it is
 LOOPBACK = ('127.0.0.1', 'localhost', '::1')
