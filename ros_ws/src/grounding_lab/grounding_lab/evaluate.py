@@ -70,7 +70,9 @@ class Run:
 SILENCE = {"words": ("in_action", "in_object"), "features": ("in_features",)}
 
 
-def simulate(run, stage, sequences, closed_loop, silence=()):
+def roll_out(run, stage, sequences, closed_loop, silence=()):
+    """Every seed's network on `sequences` after `stage` (the network, not the simulator):
+    patterns, rollout and the produced joints in radians; `silence` zeroes input groups."""
     w_in, w_out = run.weights(stage)
     pats = run.patterns(sequences)
     for group in silence:
@@ -95,7 +97,7 @@ def interval(shares):
 def accuracy(run, stage, sequences):
     out = {}
     for mode, closed in (("open_loop", False), ("closed_loop", True)):
-        pats, rollout, d = simulate(run, stage, sequences, closed)
+        pats, rollout, d = roll_out(run, stage, sequences, closed)
         s = scoring.nearest_scores(d, pats, run.names, run.iterative_of)
         both = s["correct_all"] & s["correct_class"]
         out[mode] = {"among_class": float(s["correct_class"].mean()), "among_all": float(s["correct_all"].mean()),
@@ -144,7 +146,7 @@ def incompatible_trials(run, test):
 
 def incompatible(run, stage, test):
     seqs, seen, word = incompatible_trials(run, test)
-    _, rollout, d = simulate(run, stage, seqs, True)
+    _, rollout, d = roll_out(run, stage, seqs, True)
     nearest = d.argmin(-1)                                              # (S, trials)
     follows_seen, follows_word = (nearest == seen[None]).mean(1), (nearest == word[None]).mean(1)
     hidden_test = hidden_nearest_compatible(run, stage, test, rollout, seqs)
@@ -162,7 +164,7 @@ def hidden_nearest_compatible(run, stage, test, rollout, seqs):
     """Share of incompatible trials whose hidden vector at T is nearest (Euclidean) to the
     compatible command of the seen object rather than to any other compatible command."""
     comp = compatible_sequences(run, test == "abstract_noun")
-    _, comp_roll, _ = simulate(run, stage, comp, True)
+    _, comp_roll, _ = roll_out(run, stage, comp, True)
     comp_actions = [s["action"] for s in comp]
     seen_idx = np.array([comp_actions.index(s["action"]) for s in seqs])
     out = {}
@@ -193,7 +195,7 @@ def dendrograms(run, stage, test, path):
     else:
         extra = run.command(run.parent_of[first], run.tool_of[noun_action], run.tool_of[first], first)  # USE HAMMER
     seqs = comp + [extra]
-    pats, rollout, _ = simulate(run, stage, seqs, True)
+    pats, rollout, _ = roll_out(run, stage, seqs, True)
     labels = [n + (" (sees " + extra["tool"] + ")" if i == len(seqs) - 1 else "") for i, n in enumerate(pats.names)]
     fig, axes = plt.subplots(2, 3, figsize=(15, 9))
     coph, coph_all = {}, {}
@@ -266,7 +268,7 @@ def pca_figure(run, path):
     stage III commands in the space of the first three principal components."""
     k = run.seeds.index(run.best)
     seqs2, seqs3 = compatible_sequences(run, False), compatible_sequences(run, True)
-    _, roll, _ = simulate(run, 3, seqs2 + seqs3, True)
+    _, roll, _ = roll_out(run, 3, seqs2 + seqs3, True)
     n = len(seqs2)
     h = roll.hidden[:, k].numpy()                                     # (T, 2n, H)
     flat = h.transpose(1, 0, 2).reshape(-1, h.shape[-1])

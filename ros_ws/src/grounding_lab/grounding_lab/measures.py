@@ -1,7 +1,7 @@
 """Every claim's figure, per seed, for one set of networks (trained or null).
 
 `per_seed(run)` returns {name: (S,) array}. Trained networks and every null model go through
-this one function (on top of evaluate.simulate, the code the report's figures use), so a
+this one function (on top of evaluate.roll_out, the code the report's figures use), so a
 difference between them is a difference of the networks, never of the measurement.
 All trajectories are closed loop (the net's own motor output fed back, as the robot runs).
 """
@@ -10,7 +10,7 @@ import numpy as np
 from icub_sim.lexicon import load_lexicon
 
 from . import scoring
-from .evaluate import CLUSTER_STEPS, compatible_sequences, incompatible_trials, simulate
+from .evaluate import CLUSTER_STEPS, compatible_sequences, incompatible_trials, roll_out
 
 
 def chance(lexicon):
@@ -23,7 +23,7 @@ CHANCE = chance(load_lexicon().raw)      # the default lexicon's (evidence.py re
 
 def accuracy(run, stage, seqs, silence=()):
     """(S,) share of commands nearest their own target among their class and among all targets."""
-    pats, _, d = simulate(run, stage, seqs, True, silence)
+    pats, _, d = roll_out(run, stage, seqs, True, silence)
     s = scoring.nearest_scores(d, pats, run.names, run.iterative_of)
     return (s["correct_all"] & s["correct_class"]).mean(1), s, pats, d
 
@@ -63,11 +63,11 @@ def conflict_trials(run, abstract=False):
 def trial_figures(run, stage, seqs, seen, word, abstract, prefix):
     """Per seed: trajectory follows the seen object / the words; hidden state at T = 0, 5,
     11 nearest the seen object's compatible command / the words' compatible command."""
-    _, roll, d = simulate(run, stage, seqs, True)
+    _, roll, d = roll_out(run, stage, seqs, True)
     nearest = d.argmin(-1)
     follows_seen, follows_word = (nearest == seen[None]).mean(1), (nearest == word[None]).mean(1)
     comp = compatible_sequences(run, abstract)
-    _, comp_roll, _ = simulate(run, stage, comp, True)
+    _, comp_roll, _ = roll_out(run, stage, comp, True)
     comp_actions = [run.actions.index(s["action"]) for s in comp]
     seen_idx = np.array([comp_actions.index(a) for a in seen])
     word_idx = np.array([comp_actions.index(a) for a in word])
@@ -90,7 +90,7 @@ def overlap_ratio(run):
     abstract counterpart ("CHOP KNIFE", "USE KNIFE"), over the mean distance between
     different actions' commands, after stage III (Fig. 9's overlap, as a number)."""
     seqs2, seqs3 = compatible_sequences(run, False), compatible_sequences(run, True)
-    _, roll, _ = simulate(run, 3, seqs2 + seqs3, True)
+    _, roll, _ = roll_out(run, 3, seqs2 + seqs3, True)
     hs = roll.hidden.numpy()                                          # (T, S, 2n, H)
     n = len(seqs2)
     pair = np.linalg.norm(hs[:, :, :n] - hs[:, :, n:], axis=-1).mean((0, 2))
@@ -104,7 +104,7 @@ def word_production(run, stage, prefix):
     action word is the seen tool's action (or, separately, its action or abstract word) and
     whose arg-max object word is the seen tool."""
     seqs = compatible_sequences(run, False)
-    _, roll, _ = simulate(run, stage, seqs, True, ("words",))
+    _, roll, _ = roll_out(run, stage, seqs, True, ("words",))
     S, N = roll.hidden.shape[1], roll.hidden.shape[2]
     out = roll.layout.outputs
     y = roll.outputs.view(S, -1, N, roll.layout.n_out).numpy()       # (S, T, N, n_out)
@@ -165,7 +165,7 @@ def confusions(run, stage):
     whose closed-loop movement for the command is nearest (among its class, as the
     gray-map reads) to that other target."""
     seqs = compatible_sequences(run, False) + (compatible_sequences(run, True) if stage == 3 else [])
-    pats, _, d = simulate(run, stage, seqs, True)
+    pats, _, d = roll_out(run, stage, seqs, True)
     out = []
     for n, name in enumerate(pats.names):
         cols = [j for j, a in enumerate(run.names) if run.iterative_of[a] == pats.iterative[n]]
