@@ -151,11 +151,11 @@ def test_unknown_shape_is_rejected_naming_the_tool():
 def test_duplicate_word_is_rejected_naming_it():
     raw = raw_lexicon()
     raw['actions'].append(copy.deepcopy(raw['actions'][0]))
-    with pytest.raises(LexiconError, match="duplicate action word 'CHOP'"):
+    with pytest.raises(LexiconError, match="duplicate words.*word 'CHOP' appears twice"):
         parse_lexicon(raw)
     raw = raw_lexicon()
     raw['tools'].append(copy.deepcopy(raw['tools'][1]))
-    with pytest.raises(LexiconError, match="duplicate tool 'SAW'"):
+    with pytest.raises(LexiconError, match="duplicate words.*word 'SAW' appears twice"):
         parse_lexicon(raw)
 
 

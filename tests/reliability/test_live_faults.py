@@ -170,8 +170,11 @@ def test_a_flood_of_commands_is_answered_or_counted_and_the_node_recovers(live):
     assert len(first_answers) == len(answered), 'a command was answered twice'
     assert len(answered) + dropped == sent, (len(answered), dropped, sent)
     assert all(len(s['command']) <= 80 + 30 for s in first_answers), 'an echo is unbounded'
-    # The one accepted command of the flood finishes; then a valid command executes correctly.
-    wait_for(lambda: any(s['state'] in ('done', 'aborted') for s in statuses_after(live, first)), 30)
+    # Every flood command is answered or counted by now, so no more can be accepted: wait
+    # until each one that was accepted has finished, then a valid command executes correctly.
+    accepted = {s['command'] for s in first_answers if s['state'] == 'accepted'}
+    finished = lambda: {s['command'] for s in statuses_after(live, first) if s['state'] in ('done', 'aborted')}
+    assert wait_for(lambda: accepted <= finished(), 60), ('an accepted flood command never finished', accepted)
     live.place('KNIFE', FEATURES['KNIFE'])
     final = live.say('CHOP KNIFE')[-1]
     assert final['state'] == 'done' and final['nearest_action'] == 'CHOP', final

@@ -71,6 +71,12 @@ def test_a_command_whose_bridge_dies_is_aborted_and_the_restarted_bridge_execute
     heard = time.monotonic()
     assert wait_for(lambda: talker.features and talker.features[-1] > heard, 60), graph.logs()
     back_at = time.time()   # the network's stamps are on this clock
+    # The new bridge's reader of sim/object is discovered some time after its streams are
+    # heard; a placement published before that reaches the network only (a scene change to
+    # an empty table). Place until the new bridge itself says it placed the tool.
+    placed_before = graph.node_log('icub_bridge').count('placed KNIFE')  # restarts append to the log
+    placed = lambda: graph.node_log('icub_bridge').count('placed KNIFE') > placed_before
+    assert wait_for(lambda: talker.place('KNIFE') or wait_for(placed, 2.0), 30), graph.logs()
     statuses = place_and_say(talker, 'KNIFE', 'CHOP', 'after restart')
     assert statuses and statuses[0]['state'] == 'accepted', (statuses, graph.logs())
     assert statuses[-1]['state'] == 'done' and statuses[-1]['nearest_action'] == 'CHOP', statuses
