@@ -5,7 +5,6 @@ Follows /object_detector/target (pixel centroid) with the neck: gaze shifts on
 angles from gaze.solve_gaze with the iCub's URDF kinematics. The neck angles each frame was
 taken with come from /icub/joint_states (by the target's stamp). Wiring only.
 """
-import math
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
@@ -73,13 +72,13 @@ class HeadTrackerNode(Node):
         return solve_gaze(self.kinematics.eye_pose, self.plane, neck, pixel, centre)
 
     def _on_joint_state(self, msg: JointState):
-        if not self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position)):
-            names, positions = len(msg.name), len(msg.position)
-            problem = (f'{names} names but {positions} positions' if names != positions
-                       else 'non-finite positions' if not all(map(math.isfinite, msg.position))
-                       else 'none of the neck and torso joints')
+        names, positions = list(msg.name), list(msg.position)
+        problem = self.joints.refusal(names, positions)
+        if problem is not None:
             self._warn(f'joint_states {problem[-12:]}',
                        f'ignoring a joint state on {self.resolve_topic_name("icub/joint_states")}: {problem}')
+            return
+        self.joints.add(stamp_seconds(msg.header.stamp), names, positions)
 
     def _on_camera_info(self, msg: CameraInfo):
         try:

@@ -6,7 +6,6 @@ for the head tracker, and a segmented image. All recognition is in detector.py; 
 only wires topics, parameters and QoS to it.
 """
 import json
-import math
 
 import numpy as np
 from geometry_msgs.msg import PointStamped
@@ -82,13 +81,13 @@ class ObjectDetectorNode(Node):
 
     # --- inputs -------------------------------------------------------------------------
     def _on_joint_state(self, msg: JointState):
-        if not self.joints.add(stamp_seconds(msg.header.stamp), list(msg.name), list(msg.position)):
-            names, positions = len(msg.name), len(msg.position)
-            problem = (f'{names} names but {positions} positions' if names != positions
-                       else 'non-finite positions' if not all(map(math.isfinite, msg.position))
-                       else 'none of the neck and torso joints')
+        names, positions = list(msg.name), list(msg.position)
+        problem = self.joints.refusal(names, positions)
+        if problem is not None:
             self._warn(f'joint_states {problem[-12:]}',
                        f'ignoring a joint state on {self.resolve_topic_name("icub/joint_states")}: {problem}')
+            return
+        self.joints.add(stamp_seconds(msg.header.stamp), names, positions)
 
     def _on_camera_info(self, msg: CameraInfo):
         try:

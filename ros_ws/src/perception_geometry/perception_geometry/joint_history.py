@@ -14,13 +14,22 @@ class JointHistory:
         self._stamps: deque[float] = deque(maxlen=capacity)
         self._angles: deque[dict[str, float]] = deque(maxlen=capacity)
 
-    def add(self, stamp_s: float, names, positions) -> bool:
-        """Record the joints of interest from one JointState; False if none are in it or bad."""
+    def refusal(self, names, positions) -> str | None:
+        """Why a JointState cannot be recorded (the text a node warns with), or None."""
         if len(names) != len(positions):
+            return f'{len(names)} names but {len(positions)} positions'
+        mine = [float(p) for n, p in zip(names, positions) if n in self.names]
+        if not mine:
+            return f'none of the joints {", ".join(self.names)}'
+        if not all(math.isfinite(v) for v in mine):
+            return 'non-finite positions'
+        return None
+
+    def add(self, stamp_s: float, names, positions) -> bool:
+        """Record the joints of interest from one JointState; False if refusal() has a reason."""
+        if self.refusal(names, positions) is not None:
             return False
         angles = {n: float(p) for n, p in zip(names, positions) if n in self.names}
-        if not angles or not all(math.isfinite(v) for v in angles.values()):
-            return False
         if self._stamps and stamp_s < self._stamps[-1]:
             self._stamps.clear()  # time went backwards (a restarted bridge): start over
             self._angles.clear()
