@@ -1,14 +1,29 @@
 """config/graph.yaml against the nodes: every key is a parameter its node declares, with the
-declared type, and the system rule it states holds; every parameter has a description."""
+declared type, and the system rule it states holds; every parameter has a description. The
+model files layered on it (config/many_to_many.yaml, scripts/run_graph.sh and demo.sh
+--model) are held to the same rule, the viewer's section (demo.sh --view) included."""
 import pytest
 from rclpy.parameter import Parameter
+from rosgraph import ROOT
 
 from icub_ros.graph import ALL_NODES, NODES, load_params, params_file
 
 pytestmark = pytest.mark.graph  # builds each node in this process (PyBullet, the model)
 
+VIEWER = 'icub_viewer'          # not one of the graph's NODES: demo.sh --view starts it beside them
+MODEL_FILES = sorted((ROOT / 'config').glob('*.yaml'))
+PARAMS_FILES = [None] + [f for f in MODEL_FILES if f.name != 'graph.yaml']  # None: config/graph.yaml
+
 
 def node_class(name):
+    if name == VIEWER:
+        from icub_viewer.node import ViewerNode
+
+        class FreePortViewer(ViewerNode):
+            """The real viewer on a free port (0), so it never collides with one already serving."""
+            def declare_parameter(self, parameter, value=None, *args, **kwargs):
+                return super().declare_parameter(parameter, 0 if parameter == 'port' else value, *args, **kwargs)
+        return FreePortViewer
     if name == 'icub_bridge':
         from icub_bridge.node import ICubBridge
         return ICubBridge
@@ -26,7 +41,7 @@ def node_class(name):
 def declared(ros_context):
     """{node: {parameter: (type, descriptor)}} as each node declares them at start."""
     out = {}
-    for name in NODES:
+    for name in NODES + (VIEWER,):
         node = node_class(name)()
         try:
             out[name] = {p: (node.get_parameter(p).type_, node.describe_parameter(p))
@@ -36,19 +51,21 @@ def declared(ros_context):
     return out
 
 
-def test_every_key_of_a_node_section_is_a_parameter_it_declares_with_that_type(declared):
-    sections = load_params()
-    assert set(sections) - {ALL_NODES} <= set(NODES), f'{params_file()} names unknown nodes'
+@pytest.mark.parametrize('path', PARAMS_FILES, ids=lambda p: p.name if p else 'graph.yaml')
+def test_every_key_of_a_node_section_is_a_parameter_it_declares_with_that_type(declared, path):
+    sections, name = load_params(path), path or params_file()
+    assert set(sections) - {ALL_NODES} <= set(declared), f'{name} names unknown nodes'
     for node, values in sections.items():
         if node == ALL_NODES:
             continue
         for key, value in values.items():
-            assert key in declared[node], f'{params_file()}: {node} declares no parameter {key!r}'
-            assert declared[node][key][0] == Parameter.Type.from_parameter_value(value), (node, key)
+            assert key in declared[node], f'{name}: {node} declares no parameter {key!r}'
+            assert declared[node][key][0] == Parameter.Type.from_parameter_value(value), (name, node, key)
 
 
-def test_every_shared_key_is_declared_by_at_least_two_nodes_with_that_type(declared):
-    for key, value in load_params().get(ALL_NODES, {}).items():
+@pytest.mark.parametrize('path', PARAMS_FILES, ids=lambda p: p.name if p else 'graph.yaml')
+def test_every_shared_key_is_declared_by_at_least_two_nodes_with_that_type(declared, path):
+    for key, value in load_params(path).get(ALL_NODES, {}).items():
         if key == 'use_sim_time':
             assert isinstance(value, bool)  # rclpy's own parameter: every node has it
             continue
