@@ -44,7 +44,6 @@ class Run:
         self.best = self.blob["best_seed"]
         self.actions = [a["name"] for a in self.dataset["lexicon"]["actions"]]
         self.tool_of = {a["name"]: a["tool"] for a in self.dataset["lexicon"]["actions"]}
-        self.action_of = {a["tool"]: a["name"] for a in self.dataset["lexicon"]["actions"]}
         self.parent_of = {a["name"]: a["abstract"] for a in self.dataset["lexicon"]["actions"]}
         self.iterative_of = {a["name"]: a["iterative"] for a in self.dataset["lexicon"]["actions"]}
         self.names, self.targets = scoring.reference_targets(self.dataset)
@@ -65,7 +64,6 @@ class Run:
                     features=self.dataset["features"][tool], action=action)
 
 
-# Input groups an ablation can silence (set to 0 on every step).
 # Input groups an ablation can silence (set to 0 on every step), by data.Layout slice name.
 SILENCE = {"words": ("in_action", "in_object"), "features": ("in_features",)}
 
@@ -177,8 +175,9 @@ def hidden_nearest_compatible(run, stage, test, rollout, seqs):
 
 
 def dendrograms(run, stage, test, path):
-    """Figs. 5, 6, 8: the shipped seed's hidden activations at T = 0, 5, 11 for the six iterative
-    compatible commands plus the incompatible one built on CHOP/KNIFE."""
+    """Figs. 5, 6, 8: the shipped seed's hidden activations at T = 0, 5, 11 for the iterative
+    compatible commands plus an incompatible one built on the first action and its tool (the
+    paper's lexicon: its six, and CHOP/KNIFE)."""
     k = run.seeds.index(run.best)
     comp = [s for s in compatible_sequences(run, test == "abstract_noun") if s["iterative"]]
     first = run.actions[0]
@@ -358,7 +357,7 @@ def evaluate(run_dir, data_path=None):
     idx3 = [n for n in range(len(p3.names)) if p3.stage[n] == 3]
     p3_only = run.patterns(seq3)
     r["fig7"] = gray_maps(run, d3[:, idx3], p3_only,
-                          "After stage III: DTW of USE/MAKE commands vs targets (cf. paper Fig. 7)", run.dir / "fig7_dtw_after_III.png")
+                          "After stage III: DTW of the abstract commands vs targets (cf. paper Fig. 7)", run.dir / "fig7_dtw_after_III.png")
     acc3["stage_II_commands_after_III"] = float(scoring.nearest_scores(d3[:, :len(seq2)], run.patterns(seq2), run.names, run.iterative_of)["correct_all"].mean())
     r["accuracy"] = {"after_II": acc2, "after_III": acc3}
     r["incompatible"] = {"noun_after_II": incompatible(run, 2, "noun"), "verb_after_II": incompatible(run, 2, "verb"),

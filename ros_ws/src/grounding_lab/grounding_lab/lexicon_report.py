@@ -17,8 +17,12 @@ def pct(x):
     return f"{100 * x:.1f}%"
 
 
-def ci(iv):
-    return f"{pct(iv['mean'])} [{pct(iv['ci95'][0])}, {pct(iv['ci95'][1])}]"
+def ci(iv, share=True):
+    """mean [95% interval]; a share's interval is cut to [0, 1] (a difference's is not)."""
+    lo, hi = iv["ci95"]
+    if share:
+        lo, hi = max(lo, 0.0), min(hi, 1.0)
+    return f"{pct(iv['mean'])} [{pct(lo)}, {pct(hi)}]"
 
 
 def p(test):
@@ -112,9 +116,9 @@ def stage4_section(s):
          "| condition | new commands | old commands | forgetting (old: base - after) |", "|---|---|---|---|",
          f"| base (old words only, before IV) | {ci(i['base_new'])} | {ci(i['base_old'])} | |",
          f"| stage IV without rehearsal | {ci(i['without_rehearsal_new'])} | {ci(i['without_rehearsal_old'])} | "
-         f"{ci(i['without_rehearsal_forgetting'])} |",
+         f"{ci(i['without_rehearsal_forgetting'], share=False)} |",
          f"| stage IV with rehearsal | {ci(i['with_rehearsal_new'])} | {ci(i['with_rehearsal_old'])} | "
-         f"{ci(i['with_rehearsal_forgetting'])} |",
+         f"{ci(i['with_rehearsal_forgetting'], share=False)} |",
          f"| from scratch (all words, stages I-III) | {ci(i['from_scratch_new'])} | {ci(i['from_scratch_old'])} | |",
          "", "Paired Wilcoxon tests over seeds:", ""]
     L += [f"- {k.replace('_', ' ')}: {p(v)}" for k, v in t.items()]
@@ -150,10 +154,7 @@ def write(dirpath):
          "t-interval over seeds; tests are Wilcoxon signed-rank, paired over seeds (grounding_lab.stats).", "",
          "## Held-out commands", ""]
     L += generalisation_section("Paper lexicon (data/lexicon.json: one tool per action)", paper)
-    L += ["## A lexicon where language must steer", "",
-          "`data/lexicon_many_to_many.json`: 6 tools, each affording one iterative and one non-iterative Table 1 "
-          "action (KNIFE: CHOP, SLICE; SAW: CUT, SLIT; HAMMER: HIT, HOLE; STONE: POUND, HOLLOW; PENCIL: DRAW, "
-          "SCRIBBLE; BRUSH: PAINT, SCRAWL). Seeing the KNIFE leaves two actions open; the words choose.", ""]
+    L += ["## A lexicon where language must steer", "", lexicon_description(m2m), ""]
     L += generalisation_section("Many-to-many lexicon", m2m)
     if m2m is not None:
         reached = [s for s, r in m2m["splits"].items() if r.get("applicable")
@@ -171,7 +172,39 @@ def write(dirpath):
     return d / "report.md"
 
 
-def headline(paper, m2m, s4, growth):
+def lexicon_description(g):
+    """What the lexicon of a generalisation run affords, read from its dataset's lexicon."""
+    if g is None:
+        return "Not run."
+    path = Path(g["data"])
+    if not path.is_file():
+        return f"Data `{g['data']}` (not found here, so its tools are not listed)."
+    actions = json.loads(path.read_text())["lexicon"]["actions"]
+    tools = list(dict.fromkeys(a["tool"] for a in actions))
+    affords = {t: [a for a in actions if a["tool"] == t] for t in tools}
+    one_each = all(sorted(a["iterative"] for a in affords[t]) == [False, True] for t in tools)
+    return (f"Data `{g['data']}`: {len(tools)} tools for {len(actions)} actions"
+            + (", each tool affording one iterative and one non-iterative action" if one_each else "")
+            + " (" + "; ".join(f"{t}: {', '.join(a['name'] for a in affords[t])}" for t in tools) + "). "
+            "Where a tool affords several actions, seeing it leaves them open; the words choose.")
+
+
+def summary_section(dirpath, link="generalisation/"):
+    """results/report.md's section on issue 10: the budgets the JSON records, then headline();
+    `link` is DIR as seen from results/report.md."""
+    d = Path(dirpath)
+    paper, m2m = load_generalisation(d / "paper"), load_generalisation(d / "many_to_many")
+    budgets = "".join(f" {name}: {g['config']['seeds']} seeds, held-out folds trained up to {g['fold_max_epochs']} "
+                      f"epochs per stage, the full run up to {g['config']['max_epochs']}."
+                      for name, g in (("Paper lexicon", paper), ("Many-to-many lexicon", m2m)) if g)
+    L = ["## Beyond the paper's lexicon (issue 10)", "",
+         "Held-out commands, a many-to-many lexicon where the words must choose the action, words learned later and "
+         f"the cost of a larger lexicon: [`{link}report.md`]({link}report.md) (made by `scripts/generalise.sh`; "
+         "closed-loop nearest-target accuracy, mean [95% t-interval] over seeds, Wilcoxon paired over seeds)." + budgets, ""]
+    return L + headline(paper, m2m, load(d / "stage4" / "stage4.json"), load(d / "growth" / "growth.json"), link)
+
+
+def headline(paper, m2m, s4, growth, link="generalisation/"):
     """A few lines for results/report.md's section on issue 10 (the rest: generalisation/report.md)."""
     L = []
     for name, g in (("paper lexicon", paper), ("many-to-many lexicon", m2m)):
@@ -199,7 +232,8 @@ def headline(paper, m2m, s4, growth):
         pts = growth["points"]
         L.append("- cost growth (synthetic, " + ", ".join(
             f"{q['tools']} tools: {1e3 * q['train_seconds'] / max(q['seed_epochs'], 1):.2f} ms per seed-epoch, "
-            f"accuracy {ci(q['accuracy_after_III'])}" for q in pts) + "); plot `generalisation/growth/growth.png`.")
+            f"accuracy {ci(q['accuracy_after_III'])}" for q in pts) + f"); plot `{link}growth/growth.png`. "
+            f"Complexity: {growth['complexity']}")
     return L
 
 

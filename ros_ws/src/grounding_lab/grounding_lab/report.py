@@ -9,6 +9,13 @@ def ci(d):
     return f"{pct(d['mean'])} [{pct(d['ci95'][0])}, {pct(d['ci95'][1])}]"
 
 
+def incompatible_example(r, fig):
+    """The incompatible command a dendrogram (fig5, fig6, fig8) was drawn with, as
+    "'CHOP HAMMER' seeing KNIFE": built from the run's lexicon by evaluate.dendrograms."""
+    words, _, seen = r[fig]["observations"][-1].partition(" (sees ")
+    return f"'{words}' seeing {seen.rstrip(')')}"
+
+
 def write_report(run, r, path):
     c = run.config
     # counts from the run's lexicon (the paper's: 12 targets, 6 per class, 12 + 12 commands)
@@ -71,8 +78,9 @@ def write_report(run, r, path):
           "Mean over seeds with a 95% t-interval.", "",
           "| test | follows seen object | follows word | neither | hidden T0 / T5 / T11 nearest the seen object's command |",
           "|---|---|---|---|---|"]
-    names = {"noun_after_II": "noun, after II (\"CHOP HAMMER\" seeing KNIFE)", "verb_after_II": "verb, after II (\"DRAW KNIFE\" seeing KNIFE)",
-             "noun_after_III": "noun, after III (\"USE HAMMER\" seeing KNIFE)"}
+    names = {"noun_after_II": f"noun, after II (e.g. {incompatible_example(r, 'fig5')})",
+             "verb_after_II": f"verb, after II (e.g. {incompatible_example(r, 'fig6')})",
+             "noun_after_III": f"noun, after III (e.g. {incompatible_example(r, 'fig8')})"}
     for k, v in r["incompatible"].items():
         h = v["hidden_nearest_is_seen_object_command"]
         L.append(f"| {names[k]} | {ci(v['follows_seen_object'])} | {ci(v['follows_word'])} | {ci(v['neither'])} | "

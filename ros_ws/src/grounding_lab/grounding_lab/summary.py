@@ -7,15 +7,43 @@ per-seed figures and paired tests in evidence.json. Nothing here decides a verdi
 """
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .claims import AGREES
-from .report import pct
+from .report import incompatible_example, pct
 
 TARGETS = {"after_II": 0.92, "after_III": 0.95}
 NULL_NAMES = {"untrained": "untrained", "stage_I_only": "stage I only", "shuffled_labels": "shuffled labels"}
+
+
+@dataclass(frozen=True)
+class Counts:
+    """The counts the prose quotes, read from what was evaluated (so from the lexicon the runs
+    were trained on, never the paper's): targets, per class, commands, incompatible trials,
+    and the incompatible commands the evaluation built as examples."""
+    targets: int
+    iterative: int
+    non_iterative: int
+    stage_II: int
+    stage_III: int
+    trials: str
+    examples: dict
+
+    @classmethod
+    def of_evaluation(cls, ev):
+        """From a grounding_evaluate evaluation.json: the gray maps' rows (commands) and
+        columns (targets), the incompatible tests' trial counts, the dendrograms' last label."""
+        f4, f7 = ev["fig4"], ev["fig7"]
+        commands = lambda f: len(f["iterative"]["rows"]) + len(f["non_iterative"]["rows"])
+        trials = sorted({v["trials_per_seed"] for v in ev["incompatible"].values()})
+        examples = {test: incompatible_example(ev, fig)
+                    for test, fig in (("noun_after_II", "fig5"), ("verb_after_II", "fig6"), ("noun_after_III", "fig8"))}
+        return cls(len(f4["iterative"]["cols"]) + len(f4["non_iterative"]["cols"]), len(f4["iterative"]["cols"]),
+                   len(f4["non_iterative"]["cols"]), commands(f4), commands(f4) + commands(f7),
+                   " or ".join(map(str, trials)), examples)
 
 
 def fmt(x, unit):
@@ -81,17 +109,21 @@ ABLATIONS = [("all inputs", "accuracy_after_{s}"), ("language only (features sil
              ("words silent: ... its action or abstract word", "words_silent_after_{s}_names_action_or_abstract"),
              ("words silent: object word names the seen tool", "words_silent_after_{s}_names_tool")]
 
-TRIALS = [("noun after II ('CHOP HAMMER' seeing KNIFE)", "noun_after_II"), ("verb after II ('DRAW KNIFE' seeing KNIFE)", "verb_after_II"),
-          ("noun after III ('USE HAMMER' seeing KNIFE)", "noun_after_III"),
-          ("clean conflict after II ('HIT HAMMER' seeing KNIFE)", "conflict_after_II"),
-          ("clean conflict after III (same commands)", "conflict_after_III")]
+def trial_labels(n):
+    """The incompatible tests' row labels, with the example commands of this lexicon."""
+    return [(f"noun after II ({n.examples['noun_after_II']})", "noun_after_II"),
+            (f"verb after II ({n.examples['verb_after_II']})", "verb_after_II"),
+            (f"noun after III ({n.examples['noun_after_III']})", "noun_after_III"),
+            ("clean conflict after II (both words another tool's command)", "conflict_after_II"),
+            ("clean conflict after III (the abstract word and another tool)", "conflict_after_III")]
 
 
-def evidence_sections(evd):
+def evidence_sections(evd, n):
     P = evd["presets"]
     L = ["## Ablations (trained networks and nulls; mean over seeds [95% t-interval], closed loop)", "",
-         f"Nearest-target accuracy (own target nearest among its class and among all 12; chance {pct(evd['chance_accuracy'])}). "
-         "After II: the 12 stage II commands; after III: all 24. Word production: share of (command, step) whose arg-max "
+         f"Nearest-target accuracy (own target nearest among its class and among all {n.targets}; chance "
+         f"{pct(evd['chance_accuracy'])}). After II: the {n.stage_II} stage II commands; after III: all {n.stage_III}. "
+         "Word production: share of (command, step) whose arg-max "
          "word output is the one named, with the words silent and the tool in view.", ""]
     for name, pe in P.items():
         for s in ("II", "III"):
@@ -99,12 +131,12 @@ def evidence_sections(evd):
                   "|---|---|---|---|---|"]
             L += interval_rows(pe, [(lab, key.format(s=s)) for lab, key in ABLATIONS]) + [""]
     L += ["## Incompatible tests and the clean conflict (share of trials; mean [95% CI])", "",
-          "Every action-object pair, 132 trials per seed and test. *seen*: the movement is nearest (DTW, among 12) the "
+          f"Every action-object pair, {n.trials} trials per seed and test. *seen*: the movement is nearest (DTW, among {n.targets}) the "
           "seen tool's action; *word*: nearest the action the word names; *hidden seen*: the hidden state (mean over "
           "T = 0, 5, 11) is nearest the seen object's compatible command.", ""]
     for name, pe in P.items():
         L += [f"**{name}**", "", "| test | figure | trained | untrained | stage I only | shuffled labels |", "|---|---|---|---|---|---|"]
-        for label, prefix in TRIALS:
+        for label, prefix in trial_labels(n):
             for fig, suffix in (("seen", "follows_seen"), ("word", "follows_word"), ("hidden seen", "hidden_seen")):
                 cells = [fmt_ci(pe["intervals"][c][f"{prefix}_{suffix}"]) for c in NULL_NAMES_ALL]
                 L.append(f"| {label} | {fig} | " + " | ".join(cells) + " |")
@@ -112,7 +144,7 @@ def evidence_sections(evd):
     L += ["## Stage II against stage III, paired over seeds", "",
           "| preset | figure | after II | after III | Wilcoxon W | p |", "|---|---|---|---|---|---|"]
     for name, pe in P.items():
-        for label, k2, k3, unit in (("accuracy (II: 12 commands, III: 24)", "accuracy_after_II", "accuracy_after_III", "share"),
+        for label, k2, k3, unit in ((f"accuracy (II: {n.stage_II} commands, III: {n.stage_III})", "accuracy_after_II", "accuracy_after_III", "share"),
                                      ("accuracy, stage II commands", "accuracy_after_II", "accuracy_after_III_basic", "share"),
                                      ("DTW to own target, rad (mean over commands; lower is better)", "own_target_dtw_after_II",
                                       "own_target_dtw_after_III", "number")):
@@ -120,8 +152,9 @@ def evidence_sections(evd):
             L.append(f"| {name} | {label} | {fmt_ci(pe['intervals']['trained'][k2], unit)} | "
                      f"{fmt_ci(pe['intervals']['trained'][k3], unit)} | {t['statistic']:.0f} | {fmt_p(t['p'])} |")
     L += ["", "## The paper's Fig. 4 pattern, seed by seed", "",
-          "| preset | iterative on the diagonal (of 6) | non-iterative (of 6) | PAINT nearest CUT | seeds with the paper's "
-          "Fig. 4 pattern | with Fig. 7's 12/12 | most frequent errors after II (seeds of all) |", "|---|---|---|---|---|---|---|"]
+          f"| preset | iterative on the diagonal (of {n.iterative}) | non-iterative (of {n.non_iterative}) | PAINT nearest CUT | "
+          "seeds with the paper's Fig. 4 pattern (the paper: 5/6, 6/6) | with the paper's Fig. 7 pattern (the paper: 12/12) | "
+          "most frequent errors after II (seeds of all) |", "|---|---|---|---|---|---|---|"]
     for name, pe in P.items():
         iv, ps = pe["intervals"]["trained"], pe["per_seed"]["trained"]
         n = len(ps["accuracy_after_II"])
@@ -140,7 +173,7 @@ def preset_evidence(evd, preset):
     return evd["presets"][f"default_{evd['default_stage_one']}" if preset == "default" else preset]
 
 
-def stage_one_section(evd):
+def stage_one_section(evd, n):
     P = evd["presets"]
     a, b = P["default_paired"], P["default_split"]
     L = ["## Stage I, both versions (default preset's other settings; trained networks)", "",
@@ -148,7 +181,7 @@ def stage_one_section(evd):
          f"vision silent, objects with the arm still, teacher-forced). The default preset uses `{evd['default_stage_one']}`; "
          "docs/network.md argues the choice from these figures.", "",
          "| figure | " + " | ".join(f"stage I {x['config']['stage_one']}" for x in (a, b)) + " |", "|---|---|---|"]
-    keys = [("closed loop after II", "accuracy_after_II"), ("closed loop after III (24)", "accuracy_after_III"),
+    keys = [("closed loop after II", "accuracy_after_II"), (f"closed loop after III ({n.stage_III})", "accuracy_after_III"),
             ("language only after II", "language_only_accuracy_after_II"),
             ("vision only after II", "vision_only_accuracy_after_II"),
             ("language only after III", "language_only_accuracy_after_III"),
@@ -164,13 +197,15 @@ def stage_one_section(evd):
     return L + [""]
 
 
-def sensitivity_section(evd):
+def sensitivity_section(evd, n):
     s = evd["sensitivity"]
     L = ["## The paper preset's sensitivity (learning rate x momentum; momentum BP, teacher forcing, split stage I)", "",
-         f"{len(s['points'])} settings, {s['seeds']} seeds each. The paper's pattern: after II the "
-         "gray-map diagonal with PAINT nearest CUT (5/6 iterative, 6/6 non-iterative), after III 12/12.", "",
-         "| lr | momentum | seeds converged I/II/III | after II | after III (24) | USE/MAKE after III | PAINT nearest CUT "
-         "(share of seeds) | seeds with Fig. 4 pattern | with Fig. 7 12/12 | II vs III: W, p |",
+         f"{len(s['points'])} settings, {s['seeds']} seeds each. The paper's pattern (its Figs. 4 and 7, on its lexicon): "
+         "after II the gray-map diagonal with PAINT nearest CUT (the paper's 5/6 iterative, 6/6 non-iterative), after III "
+         "the paper's 12/12.", "",
+         f"| lr | momentum | seeds converged I/II/III | after II | after III ({n.stage_III}) | abstract commands after III | "
+         "PAINT nearest CUT (share of seeds) | seeds with the paper's Fig. 4 pattern | with the paper's Fig. 7 pattern | "
+         "II vs III: W, p |",
          "|---|---|---|---|---|---|---|---|---|---|"]
     points = s["points"] + ([s["classic_jordan"]] if s.get("classic_jordan") else [])
     for p in points:
@@ -215,14 +250,24 @@ def claims_figure(pe, title, path):
     return path.name
 
 
+def generalisation_section(folder):
+    """results/report.md's section on issue 10, from scripts/generalise.sh's JSON in `folder`
+    (lexicon_report.summary_section); nothing when generalise.sh has not written there."""
+    if not folder.is_dir():
+        return []
+    from .lexicon_report import summary_section
+    return summary_section(folder, f"{folder.name}/") + [""]
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     out, presets = Path(argv[0]), argv[1:]
     evd = json.loads((out / "evidence.json").read_text())
-    combined = {}
+    combined, counts = {}, None
     for p in presets:
         ev = json.loads((out / p / "evaluation.json").read_text())
         tr = json.loads((out / p / "metrics.json").read_text())
+        counts = counts or Counts.of_evaluation(ev)      # every preset is trained on evd["data"]
         combined[p] = headline(ev, tr)
         combined[p]["claims"] = {r["key"]: {"verdict": r["verdict"], "trained": r["trained"],
                                             "p": {n: t["p"] for n, t in r["tests"].items()}}
@@ -244,7 +289,7 @@ def main(argv=None):
                             "(red: mean)", out / f"claims_{p}.png")
         L += [f"![claims, {p}]({fig})", ""]
     L += [f"Shipped seed (the per-preset reports' single-seed figures, `best.pt`): {evd['shipped_seed_criterion']}.", ""]
-    L += evidence_sections(evd) + stage_one_section(evd) + sensitivity_section(evd)
+    L += evidence_sections(evd, counts) + stage_one_section(evd, counts) + sensitivity_section(evd, counts)
     L += ["## Accuracy and convergence (trained networks)", "",
           "| preset | seeds | closed loop after II | after III | open loop after II | after III | targets met (>= 92% / 95%) | train s |",
           "|---|---|---|---|---|---|---|---|"]
@@ -263,6 +308,7 @@ def main(argv=None):
         for k, w in h["word_accuracy"].items():
             L.append(f"| {p} | {k[6:]} | {pct(w['action_word'])} | {pct(w['object_word'])} |")
     L += ["", "Choices behind each preset and the discussion: `docs/network.md`.", ""]
+    L += generalisation_section(out / "generalisation")
     (out / "report.md").write_text("\n".join(L))
 
 
