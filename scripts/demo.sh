@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job, from a fresh clone: setup, a trained model (trained here if none is shipped),
 # the four-node graph, then commands carried out live by the simulated iCub.
-#   scripts/demo.sh                       a tour: basic and abstract commands for four tools
+#   scripts/demo.sh                       a tour: 8 basic and abstract commands from the lexicon
 #   scripts/demo.sh "USE HAMMER" KNIFE    one command of yours, with the tool you choose in view
 #   scripts/demo.sh --view [...]          the same, with the live viewer page (port VIEW_PORT,
 #                                         8080 by default); the graph stays up until Ctrl-C

@@ -26,8 +26,7 @@ from icub_ros.images import ImageConversionError, image_to_rgb
 
 from .verbal_command import VerbalCommandError, parse_command
 
-DEFAULT_TOUR = ('CHOP KNIFE=KNIFE', 'USE KNIFE=KNIFE', 'HIT HAMMER=HAMMER', 'USE HAMMER=HAMMER',
-                'SLICE SLICER=SLICER', 'MAKE SLICER=SLICER', 'SCRIBBLE PEN=PEN', 'MAKE PEN=PEN')
+TOUR_COMMANDS = 8
 
 
 class DemoClient(Node):
@@ -108,18 +107,44 @@ def run_tour(client: DemoClient, pairs, dataset: dict, out: Path) -> int:
             print(f'{text!r} with {tool} on the table: rejected: {reason}')
             failures += 1
             continue
-        expected = dataset_action(dataset, tool)
+        command = parse_command(text, dataset['action_words'], dataset['object_words'])
+        expected = expected_action(dataset['lexicon'], command.action_word, tool)
         picture = out / f'{text.replace(" ", "_")}_with_{tool}.png'
         plot_trajectory(picture, f'"{text}" with the {tool} in view -> {status["nearest_action"]}',
                         status['executed_rad'], trained[expected], expected, dataset['joint_names'])
         print(f'{text!r} with {tool} on the table -> the robot did {status["nearest_action"]} '
-              f'(DTW {status["dtw_to_nearest"]:.3f}; to {expected}, what {tool} affords: '
-              f'{status["dtw"][expected]:.3f}); words out: {status["words_out"]}; picture: {picture}')
+              f'(DTW {status["dtw_to_nearest"]:.3f}; to {expected}, what {command.action_word} asks of the '
+              f'{tool} in this lexicon: {status["dtw"][expected]:.3f}); words out: {status["words_out"]}; '
+              f'picture: {picture}')
     return 1 if failures else 0
 
 
-def dataset_action(dataset: dict, tool: str) -> str:
-    return next(s['action'] for s in dataset['sequences'] if s['stage'] == 2 and s['tool'] == tool)
+def expected_action(lexicon: dict, action_word: str, tool: str) -> str:
+    """The action the lexicon grounds `action_word` in with `tool` in view: a basic word's own
+    action where the tool affords it, an abstract word's action for that tool (many-to-many
+    lexicon: USE KNIFE -> CHOP, MAKE KNIFE -> SLICE; a tool may afford several actions, so the
+    word, not the tool alone, decides). A word the seen tool does not afford (an incompatible
+    command) expects the seen tool's action, as the paper found vision to win: the one of the
+    word's class (iterative or not) where the tool affords several."""
+    affords = [a for a in lexicon['actions'] if a['tool'] == tool]
+    if not affords:
+        raise ValueError(f'{tool!r} is no tool of the lexicon')
+    named = [a for a in affords if action_word in (a['name'], a.get('abstract'))]
+    if named:
+        return named[0]['name']
+    word = next((a for a in lexicon['actions'] if a['name'] == action_word), None)
+    same_class = [a for a in affords if word is not None and a['iterative'] == word['iterative']]
+    return (same_class or affords)[0]['name']
+
+
+def default_tour(lexicon: dict) -> list[str]:
+    """TOUR_COMMANDS commands, "WORD TOOL=TOOL": each action's basic and abstract command with
+    its tool, the classes taken in turn (paper lexicon: CHOP/USE KNIFE, SLICE/MAKE SLICER, ...;
+    many-to-many: CHOP/USE KNIFE, SLICE/MAKE KNIFE, ..., the words choosing for one tool)."""
+    classes = [[a for a in lexicon['actions'] if a['iterative'] == it] for it in (True, False)]
+    turns = [a for pair in zip(*classes) for a in pair] + [a for c in classes for a in c[min(map(len, classes)):]]
+    tour = [f'{word} {a["tool"]}={a["tool"]}' for a in turns for word in (a['name'], a.get('abstract')) if word]
+    return tour[:TOUR_COMMANDS]
 
 
 def parse_pairs(items, dataset: dict):
@@ -146,7 +171,7 @@ def main(argv=None) -> int:
     parser.add_argument('--check', action='store_true', help='only check the commands and tools, start nothing')
     args = parser.parse_args(argv)
     dataset = load_dataset(args.dataset)
-    pairs = parse_pairs(args.pairs or DEFAULT_TOUR, dataset)
+    pairs = parse_pairs(args.pairs or default_tour(dataset['lexicon']), dataset)
     if args.check:
         return 0
     out = Path(args.out)
