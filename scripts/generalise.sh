@@ -12,26 +12,35 @@
 #   scripts/generalise.sh --quick          # CI size: 3 seeds, 300 epochs, into runs/generalise_quick
 #   scripts/generalise.sh --out DIR        # write somewhere else
 #   scripts/generalise.sh --report-only    # rewrite DIR/report.md from the JSON already there
+#   scripts/generalise.sh --fold-epochs N  # full run: the held-out folds' cap per stage (600; 0: the preset's)
+#   scripts/generalise.sh --m2m-full-epochs N  # the many-to-many full run's cap (default 1500; 0: the preset's)
 set -euo pipefail
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
-quick=0; out=""; report_only=0
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+quick=0; out=""; report_only=0; fold_cap=600; m2m_cap=1500
 while [[ $# -gt 0 ]]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --quick) quick=1 ;;
     --out) out="$2"; shift ;;
     --report-only) report_only=1 ;;
-    *) echo "generalise.sh: unknown argument $1 (use --quick, --out DIR, --report-only, --help)" >&2; exit 2 ;;
+    --fold-epochs) fold_cap="${2:-}"; shift ;;
+    --m2m-full-epochs) m2m_cap="${2:-}"; shift ;;
+    *) echo "generalise.sh: unknown argument $1 (use --quick, --out DIR, --report-only, --fold-epochs N," \
+         "--m2m-full-epochs N, --help)" >&2; exit 2 ;;
   esac
   shift
+done
+for cap in "$fold_cap" "$m2m_cap"; do
+  [[ "$cap" =~ ^[0-9]+$ ]] || { echo "generalise.sh: an epoch cap is a whole number, not '$cap'" >&2; exit 2; }
 done
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 if [[ "$quick" == 1 ]]; then
   out="${out:-runs/generalise_quick}"; size=(--quick); growth_sizes=12,24; fold_epochs=(); m2m_full=()
 else
-  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48; fold_epochs=(--max-epochs 600)
-  m2m_full=(--full-max-epochs 1500)
+  out="${out:-results/generalisation}"; size=(); growth_sizes=12,24,48
+  fold_epochs=(); [[ "$fold_cap" == 0 ]] || fold_epochs=(--max-epochs "$fold_cap")
+  m2m_full=(); [[ "$m2m_cap" == 0 ]] || m2m_full=(--full-max-epochs "$m2m_cap")
 fi
 PY="$ROOT/.venv/bin/python"
 if [[ "$report_only" == 0 ]]; then
