@@ -113,6 +113,7 @@ def test_the_issue_10_section_is_made_from_the_generalisation_json(tmp_path):
             in text)
     assert "held out, loo: 61.0% [51.0%, 71.0%]" in text and "held out, loo: 14.0% [4.0%, 24.0%]" in text
     assert "held out, basic_pairs: not applicable (no such pair)" in text
+    assert "- Goal (>= 90.0% on held-out abstract commands, many-to-many lexicon): **not reached**" in text
     assert "stage IV (TAP learned later)" in text and "97.0% [92.5%, 100.0%]" in text    # a share stays <= 100%
     assert "5 tools: 5.00 ms per seed-epoch, accuracy 20.0% [0.0%, 40.0%]" in text and "O(M^2) per epoch." in text
 

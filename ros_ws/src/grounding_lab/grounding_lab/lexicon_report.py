@@ -157,11 +157,7 @@ def write(dirpath):
     L += ["## A lexicon where language must steer", "", lexicon_description(m2m), ""]
     L += generalisation_section("Many-to-many lexicon", m2m)
     if m2m is not None:
-        reached = [s for s, r in m2m["splits"].items() if r.get("applicable")
-                   and r["intervals"]["held_out"]["mean"] >= GOAL]
-        L += [f"Goal (>= {pct(GOAL)} on held-out abstract commands): "
-              + (f"reached on {', '.join(reached)}." if reached else "**not reached** on any split; the figures "
-                 "above are what was measured."), ""]
+        L += [goal_line(m2m), ""]
     L += ["## Words learned later", ""]
     L += stage4_section(load(d / "stage4" / "stage4.json"))
     L += ["## Cost growth", ""]
@@ -170,6 +166,14 @@ def write(dirpath):
     (d / "headline.md").write_text("\n".join(headline(paper, m2m, load(d / "stage4" / "stage4.json"),
                                                      load(d / "growth" / "growth.json"))) + "\n")
     return d / "report.md"
+
+
+def goal_line(m2m):
+    """Issue 10's goal on the many-to-many lexicon, met or not, from the held-out means."""
+    reached = [s for s, r in m2m["splits"].items() if r.get("applicable") and r["intervals"]["held_out"]["mean"] >= GOAL]
+    return (f"Goal (>= {pct(GOAL)} on held-out abstract commands, many-to-many lexicon): "
+            + (f"reached on {', '.join(reached)}." if reached else "**not reached** on any split; the figures "
+               "are what was measured."))
 
 
 def lexicon_description(g):
@@ -222,6 +226,8 @@ def headline(paper, m2m, s4, growth, link="generalisation/"):
                          f"language {'needed' if r['verdict']['language_needed'] else 'not shown to be needed'}.")
             else:
                 L.append(f"  - held out, {split}: not applicable ({r['reason']}).")
+    if m2m:
+        L.append(f"- {goal_line(m2m)}")
     if s4:
         i = s4["intervals"]
         L.append(f"- stage IV ({', '.join(s4['new_actions'])} learned later): new commands without rehearsal "
