@@ -8,13 +8,17 @@ Parts (each figure with its baselines from the same run, since the machine is sh
              and one fused epoch (fused.cpp: forward, gradient and update);
   training   seed-epochs/s for 25 seeds x 3 stages, no early stopping: fused, torch BPTT and a
              plain autograd trainer (model.rollout + loss.backward + torch.optim);
+  headline   the issue's figure: fused and plain autograd, 25 seeds, one process with as many
+             threads as this process has cores, and their ratio;
   batches    fused and torch seed-epochs/s at 25, 100 and 300 networks per batch;
-  worst case the 25 x 3 x 10,000-epoch run, measured with --worst-case, else extrapolated.
+  worst case the 25 x 3 x 10,000-epoch run at the headline's threads, measured with
+             --worst-case, else extrapolated.
 Rates are wall-clock; *_cpu figures divide by this process's CPU time instead, which a
 loaded machine inflates less.
 """
 import argparse
 import json
+import os
 import statistics
 import time
 from dataclasses import replace
@@ -23,7 +27,7 @@ import torch
 
 from . import bptt, fused, model
 from .config import get_preset
-from .data import STEPS, load_dataset, normalisation_limits, stage_sequences
+from .data import STEPS, Layout, load_dataset, normalisation_limits, stage_sequences
 from .patterns import build_patterns
 from .seed import init_weights
 from .trainer import keep_freed_memory, train_all_stages
@@ -77,12 +81,8 @@ def autograd_train(dataset, config, lower, upper, epochs):
 
 
 def weight_sizes(dataset):
-    try:
-        from .data import Layout
-        layout = Layout.of(dataset)
-        return layout.n_in, layout.n_out
-    except ImportError:
-        return 56, 49
+    layout = Layout.of(dataset)
+    return layout.n_in, layout.n_out
 
 
 def per_call_ms(fn, reps):
@@ -147,6 +147,24 @@ def training(dataset, config, lower, upper, epochs, engine, seeds=None):
     return rates(c.seeds * len(c.stage_sets) * epochs, wall, cpu)
 
 
+def headline(dataset, config, lower, upper, a):
+    """The issue's figure: 25 seeds in one process using every core, fused against plain
+    autograd with as many torch threads (so the ratio compares like with like)."""
+    if not fused.available():
+        return {"threads": config.num_threads, "error": "the fused trainer is not built (scripts/setup.sh)"}
+    before = torch.get_num_threads()
+    torch.set_num_threads(config.num_threads)
+    try:
+        _, wall, cpu = timed(lambda: autograd_train(dataset, config, lower, upper, a.baseline_epochs))
+        autograd = rates(25 * 3 * a.baseline_epochs, wall, cpu)
+        fast = training(dataset, config, lower, upper, a.epochs, "fused")
+    finally:
+        torch.set_num_threads(before)
+    return {"threads": config.num_threads, "seed_epochs_per_s": fast["seed_epochs_per_s"],
+            "seconds": fast["seconds"], "autograd_seed_epochs_per_s": autograd["seed_epochs_per_s"],
+            "fused_over_autograd": round(fast["seed_epochs_per_s"] / autograd["seed_epochs_per_s"], 2)}
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", default="data/dataset_v1.json")
@@ -182,8 +200,10 @@ def main(argv=None):
         t["fused_over_autograd_cpu"] = round(t["fused"]["seed_epochs_per_s_cpu"]
                                              / t["autograd"]["seed_epochs_per_s_cpu"], 2)
         t["fused_over_torch_bptt"] = round(t["fused"]["seed_epochs_per_s"] / t["torch_bptt"]["seed_epochs_per_s"], 2)
-        t["fused_2_threads"] = training(dataset, replace(config, num_threads=2), lower, upper, a.epochs, "fused")
     out["training"] = t
+    cores = len(os.sched_getaffinity(0))
+    say(f"headline: fused and autograd, one process, {cores} threads")
+    out["headline"] = headline(dataset, replace(config, num_threads=cores), lower, upper, a)
     say("batches: 25, 100, 300 networks")
     out["batches"] = {}
     for k in (25, 100, 300):
@@ -192,11 +212,13 @@ def main(argv=None):
         if fused.available():
             row["fused"] = training(dataset, config, lower, upper, a.batch_epochs, "fused", k)["seed_epochs_per_s"]
         out["batches"][str(k)] = row
-    best = t.get("fused", t["torch_bptt"])
+    best = out["headline"] if fused.available() else t["torch_bptt"]
+    out["worst_case_threads"] = best.get("threads", config.num_threads)
     out["worst_case_full_run_s_extrapolated"] = round(75 * 10_000 / best["seed_epochs_per_s"], 1)
     if a.worst_case and fused.available():
-        say("worst case: 25 x 3 x 10,000 fused")
-        out["worst_case_full_run_s"] = training(dataset, config, lower, upper, 10_000, "fused")["seconds"]
+        say(f"worst case: 25 x 3 x 10,000 fused, {out['worst_case_threads']} threads")
+        c = replace(config, num_threads=out["worst_case_threads"])
+        out["worst_case_full_run_s"] = training(dataset, c, lower, upper, 10_000, "fused")["seconds"]
     print(json.dumps(out))
 
 

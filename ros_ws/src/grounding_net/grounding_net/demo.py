@@ -54,7 +54,7 @@ class DemoClient(Node):
         """Place the tool; True once the detector has reported its features for `stable_for`
         seconds (the head turns to the tool first, and the network latches what it sees)."""
         since = time.monotonic()
-        publish_string(self, 'sim/object', tool, 15.0)
+        publish_string(self, 'sim/object', tool, 15.0, node_name='icub_bridge')
 
         def stable():
             now = time.monotonic()

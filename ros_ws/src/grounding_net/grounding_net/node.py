@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
@@ -67,6 +68,8 @@ class GroundingNode(Node):
             raise StartupError(str(err)) from err
         self.get_logger().info(f'loaded {checkpoint} (seed {seed}), dataset {dataset}')
         self.runner = CommandRunner(live, ARM_JOINTS, config)
+        self._command_heard = None   # perf_counter s: the command in flight was heard then ...
+        self._setpoint_sent = 0.0    # ... and the last set-point went out then
         self._warn = ThrottledWarnings(self.get_logger()).warn
 
         self.arm_publisher = self.create_publisher(JointState, 'icub/right_arm/command', qos.COMMAND)
@@ -112,7 +115,12 @@ class GroundingNode(Node):
         self.runner.on_scene_change(self._now())
 
     def on_command(self, msg: String) -> None:
-        self.apply(self.runner.on_command(self._now(), msg.data))
+        heard = time.perf_counter()
+        idle = self.runner.execution is None and self.runner.pending is None
+        effects = self.runner.on_command(self._now(), msg.data)
+        if idle and (self.runner.execution is not None or self.runner.pending is not None):
+            self._command_heard = heard  # this command was taken (now, or waiting for the scene)
+        self.apply(effects)
 
     def on_tick(self) -> None:
         self.apply(self.runner.on_tick(self._now()))
@@ -140,6 +148,7 @@ class GroundingNode(Node):
         msg.name = list(ARM_JOINTS)
         msg.position = list(positions)
         self.arm_publisher.publish(msg)
+        self._setpoint_sent = time.perf_counter()
 
     def publish_status(self, status: Status) -> None:
         fields = dict(status.fields)
@@ -148,6 +157,10 @@ class GroundingNode(Node):
             # machine, one clock), transport included: the loop's latency.
             fields['joint_state_to_setpoint_ms'] = round(
                 (self.get_clock().now().nanoseconds - self.runner.joint_stamp_ns) * 1e-6, 3)
+            if fields.get('step') == 1 and self._command_heard is not None:
+                # The node's share of command -> first set-point (scripts/bench_graph.sh).
+                fields['command_to_setpoint_ms'] = round((self._setpoint_sent - self._command_heard) * 1e3, 3)
+                self._command_heard = None
         message = {'state': status.state, 'command': status.command, 'stamp': self._now(), **fields}
         self.status_publisher.publish(String(data=json.dumps(message)))
         if status.state in ('rejected', 'aborted', 'dropped'):

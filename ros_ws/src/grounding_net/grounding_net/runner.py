@@ -308,8 +308,10 @@ class CommandRunner:
         accepted = Status('accepted', self.execution.text, {
             'words': command.text, 'grip': self.execution.grip, 'steps': self.execution.steps,
             'features': [int(v) for v in features]})  # the tool's code it latched, for the record
-        # The first set-point goes out now, not a period later.
-        return [accepted, Grasp(self.execution.grip), *self._step(now, joints)]
+        # The first set-point goes out now, not a period later, and before the statuses: the
+        # accepted status (JSON, a log line) took 1-2 ms to publish, which the arm need not wait for.
+        setpoint, executing = self._step(now, joints)
+        return [Grasp(self.execution.grip), setpoint, accepted, executing]
 
     def _serve_pending(self, now: float) -> list:
         since, text = self.pending

@@ -94,12 +94,15 @@ def place(argv, ros_args=()) -> int:
     parser.add_argument('tool', help='a tool name (KNIFE ...) or NONE to clear the table')
     parser.add_argument('pose', nargs='*', type=float, help='optional x y [yaw] in metres / radians')
     parser.add_argument('--topic', default='sim/object')
+    parser.add_argument('--wait-for-node', default='icub_bridge', metavar='NAME',
+                        help="publish once this node's reader is matched (default icub_bridge; '' for any)")
     args = parser.parse_args(argv)
     if len(args.pose) not in (0, 2, 3):
         parser.error('give no pose, "x y" or "x y yaw"')
     with client_node('place', ros_args) as node:
         try:
-            publish_string(node, args.topic, ' '.join([args.tool] + [repr(v) for v in args.pose]), 15.0)
+            publish_string(node, args.topic, ' '.join([args.tool] + [repr(v) for v in args.pose]), 15.0,
+                           node_name=args.wait_for_node or None)
         except TimeoutError as err:
             print(err, file=sys.stderr)
             return 2

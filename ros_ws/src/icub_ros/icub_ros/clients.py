@@ -38,14 +38,30 @@ def spin_until(node: Node, predicate, timeout: float):
         rclpy.spin_once(node, timeout_sec=0.05)
 
 
-def wait_for_subscriber(node: Node, publisher, timeout: float) -> bool:
-    return bool(spin_until(node, lambda: publisher.get_subscription_count() > 0, timeout))
+def wait_for_subscriber(node: Node, publisher, timeout: float, node_name: str | None = None) -> bool:
+    """True once `publisher` is matched with every subscriber the ROS graph knows of on its
+    topic (at least one) and, given node_name, with one of that node's. A client that has just
+    started may have discovered some nodes and not yet others: a placement published once the
+    network's sim/object reader matched, before the bridge's was discovered, was heard by the
+    network and not by the bridge. So whoever must hear it is named (place: icub_bridge)."""
+    topic = publisher.topic_name
+
+    def all_matched():
+        matched = publisher.get_subscription_count()
+        if matched == 0 or matched < node.count_subscribers(topic):
+            return False
+        return node_name is None or any(info.node_name == node_name
+                                        for info in node.get_subscriptions_info_by_topic(topic))
+    return bool(spin_until(node, all_matched, timeout))
 
 
-def publish_string(node: Node, topic: str, text: str, timeout: float, publisher=None) -> None:
-    """Publish `text` on `topic` once someone subscribes; TimeoutError naming the topic if not."""
+def publish_string(node: Node, topic: str, text: str, timeout: float, publisher=None,
+                   node_name: str | None = None) -> None:
+    """Publish `text` on `topic` once its subscribers (and node_name's, if given) are matched;
+    TimeoutError naming the topic if not."""
     publisher = publisher or node.create_publisher(String, topic, qos.COMMAND)
-    if not wait_for_subscriber(node, publisher, timeout):
-        raise TimeoutError(f'nobody subscribes to {publisher.topic_name} after {timeout:.0f} s: is the '
+    if not wait_for_subscriber(node, publisher, timeout, node_name):
+        who = f'{node_name} does not subscribe' if node_name else 'nobody subscribes'
+        raise TimeoutError(f'{who} to {publisher.topic_name} after {timeout:.0f} s: is the '
                            'graph running (scripts/run_graph.sh) on this ROS_DOMAIN_ID?')
     publisher.publish(String(data=text))
