@@ -204,6 +204,10 @@ def main(argv=None):
     cores = len(os.sched_getaffinity(0))
     say(f"headline: fused and autograd, one process, {cores} threads")
     out["headline"] = headline(dataset, replace(config, num_threads=cores), lower, upper, a)
+    if "seed_epochs_per_s" in out["headline"]:
+        # torch's threads slow its tiny ops down: the ratio is also given against autograd at its best
+        best_autograd = max(out["headline"]["autograd_seed_epochs_per_s"], t["autograd"]["seed_epochs_per_s"])
+        out["headline"]["fused_over_best_autograd"] = round(out["headline"]["seed_epochs_per_s"] / best_autograd, 2)
     say("batches: 25, 100, 300 networks")
     out["batches"] = {}
     for k in (25, 100, 300):
