@@ -17,6 +17,7 @@ after the executor has stopped waiting. A further signal during that shutdown is
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from typing import Callable
@@ -24,11 +25,14 @@ from typing import Callable
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 SPIN_SLICE_S = 0.1  # a stop signal is acted on within this
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+EXECUTOR_VARIABLE = 'ICUB_ROS_EXECUTOR'
+EXECUTORS = {'events': EventsExecutor, 'single': SingleThreadedExecutor}
 
 
 class StartupError(RuntimeError):
@@ -58,8 +62,22 @@ def _context_invalid(err: Exception) -> bool:
     return 'context is not valid' in str(err) or not rclpy.ok()
 
 
-def spin_until_stopped(node: Node, stop: StopRequest) -> None:
-    executor = SingleThreadedExecutor()
+def executor_kind() -> str:
+    """Which executor the nodes spin in: ICUB_ROS_EXECUTOR, 'events' unless set.
+
+    'events' is rclpy's EventsExecutor (rclpy.experimental, C++): measured on the idle graph
+    (docs/architecture.md), it cut the five processes from 138% to 98% of a core, the network
+    node from 18% to 6%, since SingleThreadedExecutor rebuilds its wait set in Python for every
+    callback and the graph runs about 500 callbacks a second. 'single' is rclpy's
+    SingleThreadedExecutor, kept as the fallback should the experimental one misbehave."""
+    kind = os.environ.get(EXECUTOR_VARIABLE, 'events')
+    if kind not in EXECUTORS:
+        raise StartupError(f'{EXECUTOR_VARIABLE}={kind!r}: use one of {", ".join(EXECUTORS)}')
+    return kind
+
+
+def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'events') -> None:
+    executor = EXECUTORS[kind]()
     executor.add_node(node)
     try:
         while not stop and rclpy.ok():
@@ -77,12 +95,13 @@ def run(node_factory: Callable[[], Node], name: str, args=None) -> int:
     node = None
     try:
         try:
+            kind = executor_kind()
             node = node_factory()
         except (StartupError, ParameterException) as err:
             rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
             return 2
         if not stop:
-            spin_until_stopped(node, stop)
+            spin_until_stopped(node, stop, kind)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as err:  # noqa: BLE001 - only the shut-down context is expected here
