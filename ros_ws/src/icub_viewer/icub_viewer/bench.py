@@ -24,12 +24,16 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
 from icub_ros import paths, qos
+from icub_ros.stamps import stamp_seconds
 
 from .browser import headless_chromium
+
+JOINT_STATES = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class BenchClient(Node):
@@ -42,8 +46,12 @@ class BenchClient(Node):
         self.setpoint_times: list[float] = []
         self.features: list[tuple[float, np.ndarray]] = []
         self.statuses: list[dict] = []
-        stamp = lambda store: (lambda _msg: store.append(time.monotonic()))  # noqa: E731
-        self.create_subscription(JointState, 'icub/joint_states', stamp(self.joint_times), qos.SENSOR_SUBSCRIBER)
+        # Both are timed by the stamps the graph gave them (the bridge's, the network's; wall
+        # clock, the bench graph has no sim time), not by when this process heard them: this
+        # process also drives the browser, and its own waits are not the graph's. The joint
+        # states come reliable and deeply queued, so a busy moment here loses none of them.
+        stamp = lambda store: (lambda msg: store.append(stamp_seconds(msg.header.stamp)))  # noqa: E731
+        self.create_subscription(JointState, 'icub/joint_states', stamp(self.joint_times), JOINT_STATES)
         self.create_subscription(JointState, 'icub/right_arm/command', stamp(self.setpoint_times), qos.COMMAND)
         self.create_subscription(Float32MultiArray, 'object_detector/features', self._on_features, qos.LATEST)
         self.create_subscription(String, 'grounding/status', self._on_status, qos.STATUS)
@@ -90,8 +98,7 @@ class BenchClient(Node):
 
     def command(self, text: str) -> dict | None:
         """Say `text`; (ms to the first set-point, its steps' loop latencies) once done."""
-        sent = time.monotonic()
-        since = time.time()
+        sent = since = time.time()
         self.say_pub.publish(String(data=text))
         final = self.wait_for(lambda: next((s for s in list(self.statuses) if s['command'] == text
                                             and s['stamp'] >= since and s['state'] in ('done', 'rejected')),
@@ -107,6 +114,46 @@ class BenchClient(Node):
         self.executor_.shutdown()
         self.thread.join(5)
         self.destroy_node()
+
+
+def record_joint_stamps(path: str) -> int:
+    """The counter process (--stamps-to): a lean node of its own that writes the stamp of every
+    joint state it hears to `path`, one per line, until SIGTERM. The rate of the graph is
+    counted here, away from the process that drives the browser (playwright shares its GIL)."""
+    import signal
+
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = Node(f'icub_viewer_bench_counter_{os.getpid()}')
+    with open(path, 'w', buffering=1) as out:
+        node.create_subscription(JointState, 'icub/joint_states',
+                                 lambda m: out.write(f'{stamp_seconds(m.header.stamp):.6f}\n'), JOINT_STATES)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while not stop:
+            executor.spin_once(timeout_sec=0.1)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+class JointStampCounter:
+    """The counter process, started and stopped (by its PID) by the benchmark."""
+
+    def __init__(self, log_dir: Path):
+        self.path = log_dir / f'joint-stamps-{os.getpid()}.txt'
+        self.process = subprocess.Popen([sys.executable, '-m', 'icub_viewer.bench', '--stamps-to', str(self.path)])
+
+    def rate(self, start: float, end: float) -> float:
+        stamps = {float(line) for line in self.path.read_text().split()}
+        return sum(start <= t <= end for t in stamps) / (end - start)
+
+    def stop(self) -> None:
+        self.process.terminate()
+        self.process.wait(10)
 
 
 def cpu_seconds(pids) -> float:
@@ -187,7 +234,7 @@ def summary(values) -> dict:
 def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
     """Commands back to back; the joint-state rate over the same time. A command that is
     not done (grounding_net aborts one when joint states stop for a second) is counted."""
-    start = time.monotonic()
+    start = time.time()
     first_ms, loop_ms, not_done = [], [], 0
     for _ in range(repeats):
         result = client.command(text)
@@ -198,10 +245,11 @@ def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
         first_ms.append(result['first_setpoint_ms'])
         loop_ms += result['loop_ms']
         time.sleep(1.0)  # the arm goes home between commands
-    end = time.monotonic()
-    heard = [t for t in list(client.joint_times) if start <= t <= end]
+    end = time.time()
+    heard = sorted({t for t in list(client.joint_times) if start <= t <= end})
     gaps_ms = np.diff(heard) * 1e3
-    return {'joint_state_hz': len(heard) / (end - start), 'joint_state_gap_p95_ms': float(np.percentile(gaps_ms, 95)),
+    return {'start': start, 'end': end,
+            'joint_state_hz': len(heard) / (end - start), 'joint_state_gap_p95_ms': float(np.percentile(gaps_ms, 95)),
             'first_setpoint_ms': first_ms, 'loop_ms': loop_ms, 'not_done': not_done, 'seconds': end - start}
 
 
@@ -209,6 +257,8 @@ def condition_figures(phases: list[dict]) -> dict:
     seconds = sum(p['seconds'] for p in phases)
     return {
         'joint_state_hz': round(sum(p['joint_state_hz'] * p['seconds'] for p in phases) / seconds, 2),
+        'joint_state_hz_in_bench_process': round(sum(p['joint_state_hz_here'] * p['seconds'] for p in phases)
+                                                 / seconds, 2),
         'joint_state_gap_p95_ms': round(float(np.median([p['joint_state_gap_p95_ms'] for p in phases])), 2),
         'command_to_first_setpoint_ms': summary([v for p in phases for v in p['first_setpoint_ms']]),
         'joint_state_to_setpoint_ms': summary([v for p in phases for v in p['loop_ms']]),
@@ -223,7 +273,10 @@ def main(argv=None) -> int:
     parser.add_argument('--command', default='USE KNIFE')
     parser.add_argument('--tool', default='KNIFE')
     parser.add_argument('--log-dir', default='out/logs-bench')
+    parser.add_argument('--stamps-to', help=argparse.SUPPRESS)  # the counter process (record_joint_stamps)
     args = parser.parse_args(argv)
+    if args.stamps_to:
+        return record_joint_stamps(args.stamps_to)
     if args.rounds < 1 or args.repeats < 1:
         parser.error('--rounds and --repeats must be at least 1')
     dataset = json.loads(paths.share_file('grounding_net', paths.DATASET).read_text())
@@ -233,6 +286,7 @@ def main(argv=None) -> int:
     client = BenchClient()
     phases = {'off': [], 'on': []}
     cpu = {'viewer': [], 'browser': []}
+    counter = JointStampCounter(log_dir)
     try:
         if not client.place(args.tool, np.asarray(dataset['features'][args.tool], dtype=float)):
             last = client.features[-1][1].tolist() if client.features else 'nothing'
@@ -257,6 +311,9 @@ def main(argv=None) -> int:
                             cpu['viewer'].append((cpu_seconds(pids) - before[0]) / elapsed * 100)
                             cpu['browser'].append((cpu_seconds(browser_pids) - before[1]) / elapsed * 100)
                             phase['page_frames_hz'] = (viewer.frames() - frames) / elapsed
+                        # The graph's rate, as the counter process heard it; this process's beside it.
+                        phase['joint_state_hz_here'] = phase['joint_state_hz']
+                        phase['joint_state_hz'] = counter.rate(phase['start'], phase['end'])
                         phases[condition].append(phase)
                     finally:
                         if viewer:
@@ -279,6 +336,7 @@ def main(argv=None) -> int:
         }))
         return 0
     finally:
+        counter.stop()
         client.close()
         rclpy.try_shutdown()
 

@@ -11,6 +11,8 @@ remapping (`--ros-args -r icub/joint_states:=...`) apply.
 from __future__ import annotations
 
 import json
+import math
+import os
 import time
 from collections import Counter
 
@@ -53,11 +55,23 @@ class ViewerNode(Node):
                        'another (anyone who reaches it can command the robot)')
         port = declare('port', 8080, 'TCP port of the page; 0 picks a free one (the URL is logged)',
                        minimum=0, maximum=65535)
+        # A monitor yields to the control loop: on a machine with few cores, the bridge's joint
+        # states and the network's steps come first (docs/viewer.md gives the measured cost).
+        niceness = declare('niceness', 10, 'added to this process\'s CPU niceness at start (0: none)',
+                           minimum=0, maximum=19)
+        if niceness:
+            os.nice(niceness)
         window_s = declare('window_s', 10.0, 'seconds of joint history in the plots', minimum=0.5, maximum=600.0)
         plot_rate = declare('plot_rate', 20.0, 'joint samples per second sent to the page',
                             minimum=1.0, maximum=200.0)
         self.jpeg_quality = declare('jpeg_quality', 80, 'JPEG quality of the pushed frames',
                                     minimum=1, maximum=100)
+        # The segmentation picture is a second view of what the camera picture already shows
+        # outlined: pushed a few times a second, it costs the page and this node a third as much.
+        self.segmented_period = 1.0 / declare('segmented_rate', 5.0, 'segmentation pictures per second '
+                                              'sent to the page (its outline goes with every frame)',
+                                              minimum=0.1, maximum=100.0)
+        self.segmented_sent_at = -math.inf
         dataset = declare('dataset', str(paths.share_file('grounding_net', paths.DATASET)),
                           'data set with the trained trajectories drawn after a command')
         lexicon_path = declare('lexicon_path', '', "lexicon whose tools the picker offers ('': the default)")
@@ -144,7 +158,10 @@ class ViewerNode(Node):
         if self.server.clients:
             rgb = self._rgb(msg, 'segmented')
             if rgb is not None:
-                self.server.offer('segmented', SEGMENTED + self._jpeg(rgb))
+                now = time.monotonic()
+                if now - self.segmented_sent_at >= self.segmented_period:
+                    self.segmented_sent_at = now
+                    self.server.offer('segmented', SEGMENTED + self._jpeg(rgb))
                 self.server.offer_json('outline', {'type': 'outline', 'points': blob_outline(rgb),
                                                    'width': int(msg.width), 'height': int(msg.height)})
 

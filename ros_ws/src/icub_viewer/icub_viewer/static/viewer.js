@@ -66,7 +66,15 @@ function decodeNext(picture) {
   }).catch(() => {}).finally(() => decodeNext(picture));
 }
 
+// A picture is drawn at most once per animation frame: a camera frame, its outline and its
+// target arrive as three messages, and drawing for each tripled the page's drawing work.
 function drawPicture(picture) {
+  if (picture.drawQueued) return;
+  picture.drawQueued = true;
+  requestAnimationFrame(() => { picture.drawQueued = false; paintPicture(picture); });
+}
+
+function paintPicture(picture) {
   const canvas = picture.canvas, ctx = canvas.getContext('2d');
   if (!picture.bitmap) return;
   ctx.drawImage(picture.bitmap, 0, 0, canvas.width, canvas.height);
