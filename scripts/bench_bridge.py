@@ -18,7 +18,6 @@ seconds per wall second, from /proc. The bridge starts with the forearm and hand
 camera's view (ARM_IN_VIEW) and the arm stays there; --moving sweeps it through the view.
 """
 import argparse
-import functools
 import json
 import os
 import signal
@@ -87,14 +86,9 @@ def render_workers(pid):
 
 
 def serve_bridge(renderer, workers, ros_args):
-    """Run icub_bridge with this renderer and worker count (the --serve mode of this script).
-
-    The renderer and render_workers parameters are passed as ROS parameters; until node.py
-    declares them, the node's BridgeConfig gets them as defaults here, so the candidate runs
-    either way (and main() checks which renderer really ran).
-    """
+    """Run icub_bridge with this renderer and worker count (the --serve mode of this script):
+    both are the node's ROS parameters, given on ros_args; main() checks which renderer ran."""
     from icub_bridge import node
-    node.BridgeConfig = functools.partial(node.BridgeConfig, renderer=renderer, render_workers=workers)
     node.main(['icub_bridge', *ros_args])
 
 
