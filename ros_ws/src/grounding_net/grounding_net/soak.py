@@ -5,8 +5,10 @@ then for each command: a valid one places its tool at a random spot and says the
 once (the network must wait for the detector to settle on the new tool, runner.py); an invalid
 one says something the parser must refuse. Every command's text is unique (a bracketed tag,
 which the parser ignores), so each answer is matched to its command. At the end, one JSON line:
-commands, valid, invalid, done, wrong (a valid command done as another action, or a valid one
-rejected or aborted, or an invalid one accepted), unanswered (no final status in time), aborted,
+commands, valid, invalid, done, unseen (a valid command refused "no tool in view" / "tool not
+yet recognised" while the detector, since the placement, never reported a tool: the honest
+answer when a random spot hides the tool), wrong (a valid command done as another action, or a
+valid one rejected otherwise or aborted, or an invalid one accepted), unanswered (no final status in time), aborted,
 crashes (a node that died, from run_graph's log), restarts and the duration. Progress goes to
 stderr. The supervised-graph harness is reused by tests/reliability.
 """
@@ -128,6 +130,8 @@ class Talker:
         self.node.create_subscription(String, 'grounding/status', self._on_status, DEEP_STATUS)
         self.node.create_subscription(Float32MultiArray, 'object_detector/features',
                                       lambda msg: self.features.append(time.monotonic()), qos.LATEST)
+        self.detector: list[str] = []   # the detector's statuses (it says each change once)
+        self.node.create_subscription(String, 'object_detector/status', self._on_detector, qos.LATEST)
         self.say_pub = self.node.create_publisher(String, 'grounding/command', qos.COMMAND)
         self.place_pub = self.node.create_publisher(String, 'sim/object', qos.COMMAND)
         self.executor = SingleThreadedExecutor()
@@ -172,6 +176,19 @@ class Talker:
             time.sleep(0.05)
         return self.of(text, after)
 
+    def _on_detector(self, msg: String) -> None:
+        try:
+            status = json.loads(msg.data).get('status', '?')
+        except (json.JSONDecodeError, AttributeError):
+            status = '?'
+        with self._lock:
+            self.detector.append(status)
+
+    def detector_since(self, index: int) -> list[str]:
+        """The detector's statuses from `index` on, and the one in force at it."""
+        with self._lock:
+            return self.detector[max(0, index - 1):]
+
     def place(self, text: str) -> None:
         self.place_pub.publish(String(data=text))
 
@@ -191,8 +208,16 @@ def random_placement(rng: random.Random, tool: str) -> str:
             f'{rng.uniform(*PLACE_YAW):.2f}')
 
 
-def judge(kind: str, expected: str | None, statuses: list[dict]) -> str:
-    """'done', 'rejected' (an invalid command, as it should be), 'wrong', 'aborted' or 'unanswered'."""
+UNSEEN_REASONS = ('no tool in view', 'tool not yet recognised')
+
+
+def judge(kind: str, expected: str | None, statuses: list[dict], detector: list[str] = ()) -> str:
+    """'done', 'rejected' (an invalid command, as it should be), 'unseen', 'wrong', 'aborted'
+    or 'unanswered'. 'unseen': a valid command refused because no tool was recognised, while the
+    detector itself, after the placement, never said it saw a tool (`detector`: its statuses
+    since the placement; a random spot can put the tool under the hand or out of the camera's
+    view). That is the honest answer, not a wrong action; a refusal while the detector did
+    report a tool is 'wrong'."""
     if not statuses or statuses[-1]['state'] not in FINAL:
         return 'unanswered'
     final = statuses[-1]
@@ -200,6 +225,9 @@ def judge(kind: str, expected: str | None, statuses: list[dict]) -> str:
         return 'aborted'
     if kind == 'invalid':
         return 'rejected' if [s['state'] for s in statuses] == ['rejected'] else 'wrong'
+    if (final['state'] == 'rejected' and final.get('reason', '').startswith(UNSEEN_REASONS)
+            and detector and 'tool' not in detector[1:] and detector[-1] != 'tool'):
+        return 'unseen'
     return 'done' if final['state'] == 'done' and final.get('nearest_action') == expected else 'wrong'
 
 
@@ -208,8 +236,9 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
     """Run the commands against a graph that is up; the counts (no crash or restart figures)."""
     rng = random.Random(seed)
     trained = trained_commands(dataset_path)
-    counts = dict(commands=0, valid=0, invalid=0, done=0, rejected=0, wrong=0, unanswered=0, aborted=0)
-    wrong_examples = []
+    counts = dict(commands=0, valid=0, invalid=0, done=0, rejected=0, unseen=0, wrong=0, unanswered=0,
+                  aborted=0)
+    wrong_examples, unseen_detector = [], {}
     for i in range(commands):
         if rng.random() < invalid_fraction:
             kind, expected = 'invalid', None
@@ -217,14 +246,18 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
         else:
             kind = 'valid'
             action_word, object_word, expected = rng.choice(trained)
+            heard_before = len(talker.detector)
             talker.place(random_placement(rng, object_word))
             text = f'{action_word} [soak {i}] {object_word}'
         counts['commands'] += 1
         counts[kind] += 1
         started = time.monotonic()
         statuses = talker.say(text)
-        verdict = judge(kind, expected, statuses)
+        detector = talker.detector_since(heard_before) if kind == 'valid' else []
+        verdict = judge(kind, expected, statuses, detector)
         counts[verdict] += 1
+        if verdict == 'unseen':  # what the detector said instead, for the report
+            unseen_detector[detector[-1]] = unseen_detector.get(detector[-1], 0) + 1
         if verdict in ('wrong', 'unanswered', 'aborted') and len(wrong_examples) < 10:
             wrong_examples.append({'text': text[:60], 'expected': expected,
                                    'final': statuses[-1] if statuses else None})
@@ -232,6 +265,7 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
             progress(f'soak {i + 1}/{commands}: {kind} {text[:40]!r} -> {verdict} '
                      f'({time.monotonic() - started:.1f} s)')
     counts['examples'] = wrong_examples
+    counts['unseen_detector_said'] = unseen_detector
     return counts
 
 
