@@ -202,7 +202,8 @@ def main(argv=None):
         got = {part: json.loads((out / f"evidence_{part}.json").read_text()) for part in parts}
         ev = {"quick": a.quick, "data": data_path, "shipped_seed_criterion": SHIPPED_SEED_CRITERION,
               "shuffle_seed": SHUFFLE_SEED, "verdict_rule": " ".join(claims.__doc__.split("\n\n")[1].split()),
-              "chance_accuracy": measures.CHANCE, "default_stage_one": get_preset("default").stage_one,
+              "chance_accuracy": measures.chance(load_dataset(data_path)["lexicon"]),
+              "default_stage_one": get_preset("default").stage_one,
               "presets": {part: got[part]["result"] for part in PRESET_RUNS},
               "sensitivity": got["grid"]["result"],
               "seconds": {part: got[part]["seconds"] for part in parts}}

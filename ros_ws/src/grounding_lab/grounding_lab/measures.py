@@ -7,8 +7,6 @@ All trajectories are closed loop (the net's own motor output fed back, as the ro
 """
 import numpy as np
 
-from icub_sim.lexicon import load_lexicon
-
 from . import scoring
 from .evaluate import CLUSTER_STEPS, compatible_sequences, incompatible_trials, roll_out
 
@@ -16,9 +14,6 @@ from .evaluate import CLUSTER_STEPS, compatible_sequences, incompatible_trials, 
 def chance(lexicon):
     """A trajectory nearest its own target among all the lexicon's actions, by chance."""
     return 1 / len(lexicon["actions"])
-
-
-CHANCE = chance(load_lexicon().raw)      # the default lexicon's (evidence.py reports it)
 
 
 def accuracy(run, stage, seqs, silence=()):

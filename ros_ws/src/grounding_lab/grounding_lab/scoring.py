@@ -37,8 +37,8 @@ def produced_rad(rollout, patterns, lower, upper):
 
 
 def nearest_scores(distances, patterns, action_names, iterative_of):
-    """distances (S, N, 12). Returns dict of (S, N) arrays: nearest index among all 12,
-    correct among all 12, correct among the 6 of the command's class."""
+    """distances (S, N, A), A the lexicon's actions. Returns dict of (S, N) arrays: nearest
+    index among all A, correct among all A, correct among the actions of the command's class."""
     truth = np.array([action_names.index(a) for a in patterns.actions])
     nearest_all = distances.argmin(-1)
     same_class = np.array([[iterative_of[a] == iterative_of[b] for b in action_names] for a in patterns.actions])
@@ -48,7 +48,7 @@ def nearest_scores(distances, patterns, action_names, iterative_of):
 
 
 def closed_loop_accuracy(w_in, w_out, patterns, dataset, lower, upper):
-    """Per-seed share of commands nearest (DTW, among their class and among all 12) to their own target."""
+    """Per-seed share of commands nearest (DTW, among their class and among all the actions) to their own target."""
     names, targets = reference_targets(dataset)
     iterative_of = {a["name"]: a["iterative"] for a in dataset["lexicon"]["actions"]}
     produced = produced_rad(run(w_in, w_out, patterns, True), patterns, lower, upper)

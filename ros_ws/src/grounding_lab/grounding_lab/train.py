@@ -78,14 +78,14 @@ def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, pr
     bar.update(total - bar.n)
     bar.close()
 
-    # Closed-loop accuracy after II (stage II commands) and after III (all 24), for the record.
+    # Closed-loop accuracy after II (stage II commands) and after III (every command), for the record.
     acc, margin = {}, None
     for stage, stages in ((2, (2,)), (3, (2, 3))):
         pats = build_patterns(dataset, stage_sequences(dataset, stages), config, lower, upper)
         r = results[stage - 1]
         acc[stage], scores = scoring.closed_loop_accuracy(r.w_in.double(), r.w_out.double(), pats, dataset,
                                                           lower, upper)
-        margin = scores["margin"]          # after III, over all 24 commands
+        margin = scores["margin"]          # after III, over every command
     seeds = seed_list(config)
     best = shipped_seed(results, seeds)
 
