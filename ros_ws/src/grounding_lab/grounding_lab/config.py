@@ -53,7 +53,7 @@ class Config:
     # What the action-word output targets for "USE KNIFE": "input" (USE, the word heard,
     # as stage II names the word heard), "basic" (CHOP) or "both" (USE and CHOP at 1).
     abstract_word_target: str = "input"
-    num_threads: int = 1                # 2 threads: +12% on an idle machine, 5-100x slower when the other core is busy
+    num_threads: int = 1                # fused, 2 threads: 1.6-1.9x idle; reproduce.sh runs 4 processes instead
     dtype: str = "float32"            # float64 for exactness tests; float32 halves memory traffic
     device: str = "cpu"                # "cuda": train on the GPU (torch BPTT there), when torch sees one
 

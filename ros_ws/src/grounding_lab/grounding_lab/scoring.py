@@ -11,7 +11,7 @@ from .data import denormalise
 
 
 def reference_targets(dataset):
-    """The 12 basic actions' recorded trajectories (13, 7) rad, lexicon order, from stage II."""
+    """The basic actions' recorded trajectories (13, 7) rad each, lexicon order, from stage II."""
     names = [a["name"] for a in dataset["lexicon"]["actions"]]
     by_action = {s["action"]: s for s in dataset["sequences"] if s["stage"] == 2}
     missing = [n for n in names if n not in by_action]

@@ -14,7 +14,7 @@ With `Config.stage_one == "split"` every one of them becomes two sequences:
 Language is silent in both, as in the paper's stage I. The split is derived from the file
 in memory, so the committed dataset stays byte-identical.
 
-A motor-only sequence trained closed loop reads only row 0 (home, the same for all 12
+A motor-only sequence trained closed loop reads only row 0 (home, the same for every
 actions) and nothing else that tells the actions apart, so it could only learn their mean:
 split stage I is therefore always trained teacher-forced (the recorded joints as
 proprioception), whatever `closed_loop_training` says for stages II and III.
