@@ -121,8 +121,11 @@ def test_bad_images_are_logged_and_survived(graph_nodes, fields, words):
         time.sleep(0.1)
     assert wait_for(lambda: words in detector.log(), 5.0), detector.log()[-2000:]
     assert detector.alive()
-    count = len(graph_nodes.features)
-    assert wait_for(lambda: len(graph_nodes.features) > count, 5.0), 'detector stopped publishing'
+    # By arrival time, not count: the collected list keeps only its last 50 messages, so once
+    # full its length no longer grows.
+    since = time.monotonic()
+    assert wait_for(lambda: graph_nodes.features and graph_nodes.features[-1][0] > since, 5.0), \
+        'detector stopped publishing'
 
 
 def test_nan_target_is_logged_and_ignored(graph_nodes):

@@ -112,7 +112,10 @@ def test_a_short_soak_on_the_restarted_graph(supervised):
     counts = soak(talker, 6, seed=1, invalid_fraction=0.3, dataset_path=DATASET_PATH)
     print(counts)
     assert counts['wrong'] == counts['unanswered'] == 0, counts
-    assert counts['done'] + counts['rejected'] == counts['commands'], counts
+    # every command done right, rejected as invalid, or refused because its tool was not seen
+    # (a random spot out of view: soak.judge); at least one valid command done right
+    assert counts['done'] + counts['rejected'] + counts['unseen'] == counts['commands'], counts
+    assert counts['done'] >= 1, counts
 
 
 def test_ctrl_c_stops_the_supervised_graph_cleanly(supervised):
