@@ -63,20 +63,21 @@ def _context_invalid(err: Exception) -> bool:
 
 
 def executor_kind() -> str:
-    """Which executor the nodes spin in: ICUB_ROS_EXECUTOR, 'events' unless set.
+    """Which executor the nodes spin in: ICUB_ROS_EXECUTOR, 'single' unless set.
 
-    'events' is rclpy's EventsExecutor (rclpy.experimental, C++): measured on the idle graph
-    (docs/architecture.md), it cut the five processes from 138% to 98% of a core, the network
-    node from 18% to 6%, since SingleThreadedExecutor rebuilds its wait set in Python for every
-    callback and the graph runs about 500 callbacks a second. 'single' is rclpy's
-    SingleThreadedExecutor, kept as the fallback should the experimental one misbehave."""
-    kind = os.environ.get(EXECUTOR_VARIABLE, 'events')
+    'single' is rclpy's SingleThreadedExecutor. 'events' is rclpy's EventsExecutor
+    (rclpy.experimental, C++): measured on the idle graph (docs/architecture.md), it cut the
+    five processes from 138% to 98% of a core, the network node from 18% to 6%, since the
+    SingleThreadedExecutor rebuilds its wait set in Python for every callback. It is not the
+    default: with it, the recording round-trip tests (a fresh detector and tracker fed by the
+    replay) failed in one of two CI runs, and the cause is not yet found."""
+    kind = os.environ.get(EXECUTOR_VARIABLE, 'single')
     if kind not in EXECUTORS:
         raise StartupError(f'{EXECUTOR_VARIABLE}={kind!r}: use one of {", ".join(EXECUTORS)}')
     return kind
 
 
-def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'events') -> None:
+def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'single') -> None:
     executor = EXECUTORS[kind]()
     executor.add_node(node)
     try:
