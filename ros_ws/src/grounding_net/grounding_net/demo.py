@@ -51,17 +51,7 @@ class DemoClient(Node):
         return spin_until(self, predicate, timeout) or None
 
     def place(self, tool: str, expected_features, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
-        """Place the tool; True once the detector has reported its features for `stable_for`
-        seconds (the head turns to the tool first, and the network latches what it sees)."""
-        since = time.monotonic()
-        publish_string(self, 'sim/object', tool, 15.0, node_name='icub_bridge')
-
-        def stable():
-            now = time.monotonic()
-            recent = [f for t, f in self.features if t > max(since + 0.3, now - stable_for)]
-            return (now - since > stable_for + 0.3 and len(recent) >= 3
-                    and all(np.array_equal(f, expected_features) for f in recent))
-        return bool(self.spin_until(stable, timeout))
+        return place_and_settle(self, self.features, tool, expected_features, timeout, stable_for)
 
     def say(self, text: str, timeout: float = 60.0) -> dict | None:
         since = time.time()
@@ -69,6 +59,21 @@ class DemoClient(Node):
         final = lambda: next((s for s in self.statuses if s['command'] == text and s['stamp'] >= since
                               and s['state'] in ('done', 'rejected')), None)
         return self.spin_until(final, timeout)
+
+
+def place_and_settle(node, features, tool: str, expected, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
+    """Place the tool; True once the detector has reported its features for `stable_for`
+    seconds (the head turns to the tool first, and the network latches what it sees).
+    `features`: the (monotonic time, features) pairs `node` collects."""
+    since = time.monotonic()
+    publish_string(node, 'sim/object', tool, 15.0, node_name='icub_bridge')
+
+    def stable():
+        now = time.monotonic()
+        recent = [f for t, f in features if t > max(since + 0.3, now - stable_for)]
+        return (now - since > stable_for + 0.3 and len(recent) >= 3
+                and all(np.array_equal(f, expected) for f in recent))
+    return bool(spin_until(node, stable, timeout))
 
 
 def plot_trajectory(path: Path, title: str, executed, target, target_name: str, joint_names) -> None:

@@ -33,6 +33,8 @@ from icub_ros import paths, qos
 from icub_ros.clients import publish_string, spin_until, wait_for_subscriber
 from icub_ros.stamps import stamp_seconds
 
+from .demo import place_and_settle
+
 FINAL_STATES = ('done', 'rejected', 'aborted')
 
 
@@ -62,17 +64,8 @@ class LatencyClient(Node):
     def _on_setpoint(self, msg: JointState) -> None:
         self.setpoints.append((time.time(), stamp_seconds(msg.header.stamp)))
 
-    def place(self, tool: str, expected, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
-        """Place the tool; True once the detector has reported its features for `stable_for` s."""
-        since = time.monotonic()
-        publish_string(self, 'sim/object', tool, 15.0, node_name='icub_bridge')
-
-        def stable():
-            now = time.monotonic()
-            recent = [f for t, f in self.features if t > max(since + 0.3, now - stable_for)]
-            return now - since > stable_for + 0.3 and len(recent) >= 3 and all(
-                np.array_equal(f, expected) for f in recent)
-        return bool(spin_until(self, stable, timeout))
+    def place(self, tool: str, expected) -> bool:
+        return place_and_settle(self, self.features, tool, expected)
 
     def send(self, text: str, timeout: float = 60.0, fresh_publisher: bool = False) -> tuple[float, dict | None]:
         """Publish `text` on the matched publisher (or, fresh_publisher, on a new one, as the
