@@ -11,6 +11,7 @@ from icub_viewer.protocol import ClientMessageError, parse_client_message
 from icub_viewer.views import (
     PLOTTED_JOINTS,
     JointSampler,
+    RateGate,
     StatusLog,
     blob_outline,
     detector_view,
@@ -138,3 +139,16 @@ def test_trajectory_view_pairs_executed_with_the_nearest_trained():
     view = trajectory_view(done, trained)
     assert view['trained'] == trained['CHOP'] and view['executed'] == done['executed_rad']
     assert trajectory_view({'state': 'executing', 'command': 'USE KNIFE'}, trained) is None
+
+
+@pytest.mark.parametrize('source_hz', [10.0, 15.0, 30.0, 100.0])
+def test_a_rate_gate_keeps_the_average_rate_of_a_faster_stream(source_hz):
+    gate = RateGate(8.0)
+    passed = [t for t in np.arange(0.0, 10.0, 1.0 / source_hz) if gate.due(float(t))]
+    assert abs(len(passed) / 10.0 - 8.0) <= 0.25  # not every other frame of a 10 Hz camera (5)
+
+
+def test_a_rate_gate_lets_a_slower_stream_through_and_does_not_burst_after_a_pause():
+    gate = RateGate(8.0)
+    assert all(gate.due(t) for t in np.arange(0.0, 2.0, 0.2))  # 5 Hz: every one
+    assert gate.due(10.0) and not gate.due(10.01) and not gate.due(10.1) and gate.due(10.13)

@@ -93,7 +93,8 @@ def test_every_parameter_is_described(ros_env, graph, tmp_path):
     try:
         client = graph.node.create_client(DescribeParameters, '/icub_viewer/describe_parameters')
         assert client.wait_for_service(10)
-        names = ['host', 'port', 'window_s', 'plot_rate', 'jpeg_quality', 'dataset', 'lexicon_path']
+        names = ['host', 'port', 'window_s', 'plot_rate', 'camera_rate', 'segmented_rate', 'niceness',
+                 'jpeg_quality', 'dataset', 'lexicon_path']
         future = client.call_async(DescribeParameters.Request(names=names))
         assert wait_for(future.done, 10)
         descriptors = future.result().descriptors

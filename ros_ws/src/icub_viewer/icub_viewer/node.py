@@ -11,7 +11,6 @@ remapping (`--ros-args -r icub/joint_states:=...`) apply.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from collections import Counter
@@ -35,6 +34,7 @@ from .views import (
     ARM_JOINTS,
     HEAD_JOINTS,
     JointSampler,
+    RateGate,
     StatusLog,
     blob_outline,
     detector_view,
@@ -66,12 +66,16 @@ class ViewerNode(Node):
                             minimum=1.0, maximum=200.0)
         self.jpeg_quality = declare('jpeg_quality', 80, 'JPEG quality of the pushed frames',
                                     minimum=1, maximum=100)
+        # On a 2-core machine the tab's decoding and drawing compete with the control loop
+        # (docs/viewer.md): the page gets fewer camera frames than the camera makes, enough
+        # to see motion, and a frame skipped here is neither converted nor encoded.
+        camera_rate = declare('camera_rate', 8.0, 'camera pictures (and blob outlines) per second sent '
+                              'to the page at most', minimum=0.1, maximum=100.0)
+        self.camera_gate, self.outline_gate = RateGate(camera_rate), RateGate(camera_rate)
         # The segmentation picture is a second view of what the camera picture already shows
         # outlined: pushed a few times a second, it costs the page and this node a third as much.
-        self.segmented_period = 1.0 / declare('segmented_rate', 5.0, 'segmentation pictures per second '
-                                              'sent to the page (its outline goes with every frame)',
-                                              minimum=0.1, maximum=100.0)
-        self.segmented_sent_at = -math.inf
+        self.segmented_gate = RateGate(declare('segmented_rate', 4.0, 'segmentation pictures per second '
+                                               'sent to the page', minimum=0.1, maximum=100.0))
         dataset = declare('dataset', str(paths.share_file('grounding_net', paths.DATASET)),
                           'data set with the trained trajectories drawn after a command')
         lexicon_path = declare('lexicon_path', '', "lexicon whose tools the picker offers ('': the default)")
@@ -148,20 +152,22 @@ class ViewerNode(Node):
     # --- pictures: heard and encoded only while a tab is open ----------------------------
     def on_camera(self, msg: Image) -> None:
         self.heard['camera_hz'] += 1
-        if self.server.clients:
+        if self.server.clients and self.camera_gate.due(time.monotonic()):
             rgb = self._rgb(msg, 'camera')
             if rgb is not None:
                 self.server.offer('camera', CAMERA + self._jpeg(rgb))
 
     def on_segmented(self, msg: Image) -> None:
         self.heard['segmented_hz'] += 1
-        if self.server.clients:
+        now = time.monotonic()
+        picture, outline = self.segmented_gate.due(now), self.outline_gate.due(now)
+        if self.server.clients and (picture or outline):
             rgb = self._rgb(msg, 'segmented')
-            if rgb is not None:
-                now = time.monotonic()
-                if now - self.segmented_sent_at >= self.segmented_period:
-                    self.segmented_sent_at = now
-                    self.server.offer('segmented', SEGMENTED + self._jpeg(rgb))
+            if rgb is None:
+                return
+            if picture:
+                self.server.offer('segmented', SEGMENTED + self._jpeg(rgb))
+            if outline:
                 self.server.offer_json('outline', {'type': 'outline', 'points': blob_outline(rgb),
                                                    'width': int(msg.width), 'height': int(msg.height)})
 

@@ -22,6 +22,26 @@ STATUS_FIELDS = ('state', 'command', 'stamp', 'words', 'grip', 'step', 'steps', 
                  'nearest_action', 'dtw_to_nearest', 'words_out')
 
 
+class RateGate:
+    """Lets events through at `rate` a second on average at most (the caller hands it the time).
+
+    Paced by when the next one is due rather than by the gap to the last one: a 10 Hz camera
+    through an 8 Hz gate then gives 8 a second, not every other frame (5).
+    """
+
+    def __init__(self, rate: float):
+        self.period = 1.0 / rate
+        self._next = -math.inf
+
+    def due(self, now: float) -> bool:
+        if now < self._next:
+            return False
+        # Late by less than a period: keep the pace. After a pause it starts again from now,
+        # with no burst to make up for the pause.
+        self._next = self._next + self.period if now - self._next < self.period else now + self.period
+        return True
+
+
 class JointSampler:
     """Measured and commanded angles of the plotted joints, sampled at `rate` Hz.
 
