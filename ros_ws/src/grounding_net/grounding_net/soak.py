@@ -6,11 +6,12 @@ once (the network must wait for the detector to settle on the new tool, runner.p
 one says something the parser must refuse. Every command's text is unique (a bracketed tag,
 which the parser ignores), so each answer is matched to its command. At the end, one JSON line:
 commands, valid, invalid, done, unseen (a valid command refused "no tool in view" / "tool not
-yet recognised" while the detector, since the placement, never reported a tool: the honest
-answer when a random spot hides the tool), wrong (a valid command done as another action, or a
-valid one rejected otherwise or aborted, or an invalid one accepted), unanswered (no final status in time), aborted,
-crashes (a node that died, from run_graph's log), restarts and the duration. Progress goes to
-stderr. The supervised-graph harness is reused by tests/reliability.
+yet recognised" while the detector, since the placement, never described one tool unchanged for
+the network's settle time: the honest answer when a random spot hides the tool), wrong (a
+valid command done as another action, or a valid one rejected otherwise or aborted, or an
+invalid one accepted), unanswered (no final status in time), aborted, crashes (a node that
+died, from run_graph's log), restarts and the duration. Progress goes to stderr. The
+supervised-graph harness is reused by tests/reliability.
 """
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ from std_msgs.msg import Float32MultiArray, String
 from grounding_lab.data import load_dataset
 from icub_ros import qos
 
-from .runner import echo
+from .runner import RunnerConfig, echo
 
 ROOT = Path(__file__).resolve().parents[4]
 FINAL = ('done', 'rejected', 'aborted')
@@ -130,7 +131,9 @@ class Talker:
         self.node.create_subscription(String, 'grounding/status', self._on_status, DEEP_STATUS)
         self.node.create_subscription(Float32MultiArray, 'object_detector/features',
                                       lambda msg: self.features.append(time.monotonic()), qos.LATEST)
-        self.detector: list[str] = []   # the detector's statuses (it says each change once)
+        # The detector's statuses, (when heard, status): it says each change of what it sees
+        # once, so a status stands until the next one.
+        self.detector: list[tuple[float, str]] = []
         self.node.create_subscription(String, 'object_detector/status', self._on_detector, qos.LATEST)
         self.say_pub = self.node.create_publisher(String, 'grounding/command', qos.COMMAND)
         self.place_pub = self.node.create_publisher(String, 'sim/object', qos.COMMAND)
@@ -182,9 +185,9 @@ class Talker:
         except (json.JSONDecodeError, AttributeError):
             status = '?'
         with self._lock:
-            self.detector.append(status)
+            self.detector.append((time.monotonic(), status))
 
-    def detector_since(self, index: int) -> list[str]:
+    def detector_since(self, index: int) -> list[tuple[float, str]]:
         """The detector's statuses from `index` on, and the one in force at it."""
         with self._lock:
             return self.detector[max(0, index - 1):]
@@ -209,15 +212,27 @@ def random_placement(rng: random.Random, tool: str) -> str:
 
 
 UNSEEN_REASONS = ('no tool in view', 'tool not yet recognised')
+# The network takes a tool's features once they have held this long (runner.py); a detector
+# that never described one tool unchanged for as long gave it nothing it should have taken.
+SETTLE_S = RunnerConfig().settle_time
 
 
-def judge(kind: str, expected: str | None, statuses: list[dict], detector: list[str] = ()) -> str:
+def steadiest_tool_s(detector: list[tuple[float, str]], placed_at: float, answered_at: float) -> float:
+    """The longest the detector described one tool unchanged between the placement and the
+    answer (`detector`: (time, status) from the one in force at the placement on; each status
+    stands until the next)."""
+    ends = [t for t, _ in detector[1:]] + [answered_at]
+    return max((min(end, answered_at) - max(t, placed_at)
+                for (t, status), end in zip(detector, ends) if status == 'tool'), default=0.0)
+
+
+def judge(kind: str, expected: str | None, statuses: list[dict], tool_steady_s: float | None = None) -> str:
     """'done', 'rejected' (an invalid command, as it should be), 'unseen', 'wrong', 'aborted'
     or 'unanswered'. 'unseen': a valid command refused because no tool was recognised, while the
-    detector itself, after the placement, never said it saw a tool (`detector`: its statuses
-    since the placement; a random spot can put the tool under the hand or out of the camera's
-    view). That is the honest answer, not a wrong action; a refusal while the detector did
-    report a tool is 'wrong'."""
+    detector itself, after the placement, never described one tool unchanged for SETTLE_S
+    (`tool_steady_s`, steadiest_tool_s; None: not known). A random spot can put the tool under
+    the hand or out of the camera's view, and then the refusal is the honest answer, not a wrong
+    action; a refusal while the detector held a tool steadily is 'wrong'."""
     if not statuses or statuses[-1]['state'] not in FINAL:
         return 'unanswered'
     final = statuses[-1]
@@ -226,7 +241,7 @@ def judge(kind: str, expected: str | None, statuses: list[dict], detector: list[
     if kind == 'invalid':
         return 'rejected' if [s['state'] for s in statuses] == ['rejected'] else 'wrong'
     if (final['state'] == 'rejected' and final.get('reason', '').startswith(UNSEEN_REASONS)
-            and detector and 'tool' not in detector[1:] and detector[-1] != 'tool'):
+            and tool_steady_s is not None and tool_steady_s < SETTLE_S):
         return 'unseen'
     return 'done' if final['state'] == 'done' and final.get('nearest_action') == expected else 'wrong'
 
@@ -246,7 +261,7 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
         else:
             kind = 'valid'
             action_word, object_word, expected = rng.choice(trained)
-            heard_before = len(talker.detector)
+            heard_before, placed_at = len(talker.detector), time.monotonic()
             talker.place(random_placement(rng, object_word))
             text = f'{action_word} [soak {i}] {object_word}'
         counts['commands'] += 1
@@ -254,10 +269,12 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
         started = time.monotonic()
         statuses = talker.say(text)
         detector = talker.detector_since(heard_before) if kind == 'valid' else []
-        verdict = judge(kind, expected, statuses, detector)
+        steady = steadiest_tool_s(detector, placed_at, time.monotonic()) if detector else None
+        verdict = judge(kind, expected, statuses, steady)
         counts[verdict] += 1
-        if verdict == 'unseen':  # what the detector said instead, for the report
-            unseen_detector[detector[-1]] = unseen_detector.get(detector[-1], 0) + 1
+        if verdict == 'unseen':  # what the detector said last instead, for the report
+            said = detector[-1][1]
+            unseen_detector[said] = unseen_detector.get(said, 0) + 1
         if verdict in ('wrong', 'unanswered', 'aborted') and len(wrong_examples) < 10:
             wrong_examples.append({'text': text[:60], 'expected': expected,
                                    'final': statuses[-1] if statuses else None})
