@@ -168,6 +168,24 @@ def cpu_seconds(pids) -> float:
     return total
 
 
+def graph_nodes(log_dir: Path) -> dict[str, int]:
+    """The graph's node PIDs, from run_graph's log in `log_dir` (the last start of each)."""
+    try:
+        text = (log_dir / 'run_graph.log').read_text()
+    except OSError:
+        return {}
+    return {name: int(pid) for name, pid in re.findall(r'run_graph: started (\w+) \(pid (\d+)', text)}
+
+
+def renice(pids, niceness: int) -> None:
+    """Set these processes' niceness (the browser's: each tab's renderer is a new process)."""
+    for pid in pids:
+        try:
+            os.setpriority(os.PRIO_PROCESS, pid, niceness)
+        except OSError:
+            pass  # gone meanwhile
+
+
 def processes_with(fragment: str) -> list[int]:
     """PIDs whose command line contains `fragment` (the browser's own profile directory)."""
     pids = []
@@ -273,6 +291,9 @@ def main(argv=None) -> int:
     parser.add_argument('--command', default='USE KNIFE')
     parser.add_argument('--tool', default='KNIFE')
     parser.add_argument('--log-dir', default='out/logs-bench')
+    parser.add_argument('--browser-niceness', type=int, default=0, choices=range(0, 20), metavar='0..19',
+                        help='niceness of the browser while its tab is open (default 0: as a user\'s); '
+                             'the viewer node sets its own (its niceness parameter, 10)')
     parser.add_argument('--stamps-to', help=argparse.SUPPRESS)  # the counter process (record_joint_stamps)
     args = parser.parse_args(argv)
     if args.stamps_to:
@@ -286,6 +307,8 @@ def main(argv=None) -> int:
     client = BenchClient()
     phases = {'off': [], 'on': []}
     cpu = {'viewer': [], 'browser': []}
+    nodes = graph_nodes(log_dir)
+    node_cpu = {condition: {name: [] for name in nodes} for condition in phases}
     counter = JointStampCounter(log_dir)
     try:
         if not client.place(args.tool, np.asarray(dataset['features'][args.tool], dtype=float)):
@@ -302,10 +325,15 @@ def main(argv=None) -> int:
                     viewer = Viewer(browser, log_dir) if condition == 'on' else None
                     try:
                         browser_pids = processes_with(browser.profile_dir)
+                        renice(browser_pids, args.browser_niceness if viewer else 0)
                         pids = [viewer.process.pid] if viewer else []
                         before = (cpu_seconds(pids), cpu_seconds(browser_pids), time.monotonic())
+                        nodes_before = {name: cpu_seconds([pid]) for name, pid in nodes.items()}
                         frames = viewer.frames() if viewer else 0
                         phase = measure_phase(client, args.command, args.repeats)
+                        spent = time.monotonic() - before[2]
+                        for name, pid in nodes.items():
+                            node_cpu[condition][name].append((cpu_seconds([pid]) - nodes_before[name]) / spent * 100)
                         if viewer:
                             elapsed = time.monotonic() - before[2]
                             cpu['viewer'].append((cpu_seconds(pids) - before[0]) / elapsed * 100)
@@ -324,6 +352,7 @@ def main(argv=None) -> int:
             return round(a / b, 3) if a is not None and b else None
         print(json.dumps({
             'command': args.command, 'rounds': args.rounds, 'repeats_per_phase': args.repeats,
+            'browser_niceness': args.browser_niceness,
             'viewer_off': off, 'viewer_on': on,
             'on_over_off': {
                 'joint_state_hz': ratio('joint_state_hz'),
@@ -333,6 +362,9 @@ def main(argv=None) -> int:
             'page_frames_hz': round(float(np.mean([p['page_frames_hz'] for p in phases['on']])), 2),
             'viewer_cpu_percent': round(float(np.mean(cpu['viewer'])), 1),
             'browser_cpu_percent': round(float(np.mean(cpu['browser'])), 1),
+            # Each graph node's share of a core in each condition: where the viewer's cost lands.
+            'graph_node_cpu_percent': {condition: {name: round(float(np.mean(v)), 1) for name, v in shares.items() if v}
+                                       for condition, shares in node_cpu.items()},
         }))
         return 0
     finally:
