@@ -335,10 +335,9 @@ def main(argv=None) -> int:
                         for name, pid in nodes.items():
                             node_cpu[condition][name].append((cpu_seconds([pid]) - nodes_before[name]) / spent * 100)
                         if viewer:
-                            elapsed = time.monotonic() - before[2]
-                            cpu['viewer'].append((cpu_seconds(pids) - before[0]) / elapsed * 100)
-                            cpu['browser'].append((cpu_seconds(browser_pids) - before[1]) / elapsed * 100)
-                            phase['page_frames_hz'] = (viewer.frames() - frames) / elapsed
+                            cpu['viewer'].append((cpu_seconds(pids) - before[0]) / spent * 100)
+                            cpu['browser'].append((cpu_seconds(browser_pids) - before[1]) / spent * 100)
+                            phase['page_frames_hz'] = (viewer.frames() - frames) / spent
                         # The graph's rate, as the counter process heard it; this process's beside it.
                         phase['joint_state_hz_here'] = phase['joint_state_hz']
                         phase['joint_state_hz'] = counter.rate(phase['start'], phase['end'])
