@@ -1,10 +1,11 @@
 """Per-tab mailboxes that hold only the latest message of each kind.
 
-The node offers every camera frame, outline, status and joint row once; each tab's mailbox
-keeps the newest of each kind until that tab's sender takes it. A tab that reads slowly
-(or not at all) therefore loses frames, it never builds a queue, and offering never waits
-on any tab. Joint rows are the exception that is kept in order, bounded by the plot window,
-since a plot needs every row it shows. Used from the server's event loop thread only.
+The node offers each camera frame it sends (at most camera_rate a second), outline, status
+and joint row once; each tab's mailbox keeps the newest of each kind until that tab's sender
+takes it. A tab that reads slowly (or not at all) therefore loses frames, it never builds a
+queue, and offering never waits on any tab. Joint rows are the exception that is kept in
+order, bounded by the plot window, since a plot needs every row it shows. Used from the
+server's event loop thread only.
 """
 from __future__ import annotations
 
