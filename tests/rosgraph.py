@@ -77,6 +77,7 @@ class GraphClient:
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
         self._lock = threading.Lock()
+        self.subscriptions = {}  # topic -> the subscription collect() made
 
     def collect(self, msg_type, topic: str, qos=None, keep: int = 10000):
         """Subscribe; returns a list that fills with (receive_time, msg)."""
@@ -86,8 +87,8 @@ class GraphClient:
             with self._lock:
                 received.append((time.monotonic(), msg))
                 del received[:-keep]
-        self.node.create_subscription(msg_type, topic, on_message,
-                                      qos if qos is not None else qos_profile_sensor_data)
+        self.subscriptions[topic] = self.node.create_subscription(
+            msg_type, topic, on_message, qos if qos is not None else qos_profile_sensor_data)
         return received
 
     def publisher(self, msg_type, topic: str, qos=None):
@@ -95,6 +96,12 @@ class GraphClient:
 
     def wait_for_subscriber(self, publisher, timeout: float = 10.0) -> bool:
         return bool(wait_for(lambda: publisher.get_subscription_count() > 0, timeout))
+
+    def wait_for_publisher(self, topic: str, timeout: float = 10.0) -> bool:
+        """True once collect()'s reader on `topic` is matched with a writer: a volatile message
+        sent before that (a node's first one, on a graph that came up fast) is not heard."""
+        subscription = self.subscriptions[topic]
+        return bool(wait_for(lambda: subscription.get_publisher_count() > 0, timeout))
 
     def close(self) -> None:
         self.executor.shutdown()

@@ -55,6 +55,11 @@ def graph_nodes(ros_context, ros_env, tmp_path_factory):
         assert all(graph.alive().values()), graph.logs()
         assert up, f'no features within 90 s\n{graph.logs()}'
         assert graph.client.wait_for_subscriber(graph.object)
+        # The tracker's first gaze shift can be its only one (the next tools lie near it), and
+        # it comes as soon as a tool is seen: on a graph up in under a second this reader was
+        # not yet matched, heard no head command all module, and the tracker test failed (run 2
+        # of five, 14 Dec).
+        assert graph.client.wait_for_publisher('/icub/head/command', 15), graph.logs()
         yield graph
     finally:
         graph.close()
