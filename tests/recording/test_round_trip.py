@@ -135,6 +135,10 @@ def test_replayed_camera_gives_a_fresh_detector_the_same_detections(episode, ros
     detector = NodeProcess('object_detector', ros_env, [], episode['logs'])
     try:
         assert wait_for(lambda: client.node.count_subscribers(CAMERA) >= 1, 60), detector.log()
+        # This reader must be matched with the fresh detector's writer before the first frame
+        # is replayed, or the first detections go to nobody (the perception test's flake).
+        assert client.wait_for_publisher('/object_detector/target', 30), detector.log()
+        assert client.wait_for_publisher('/object_detector/features', 30), detector.log()
         replay = subprocess.run([ROOT / '.venv' / 'bin' / 'icub_replay', path, '--topics', *CAMERA_TOPICS,
                                  '--wait-for-subscribers', '20'], env=ros_env, capture_output=True, text=True,
                                 timeout=120)
@@ -169,6 +173,8 @@ def test_replayed_targets_give_a_fresh_tracker_the_same_first_gaze_shift(episode
     tracker = NodeProcess('head_tracker', ros_env, [], episode['logs'])
     try:
         assert wait_for(lambda: client.node.count_subscribers('/object_detector/target') >= 1, 60), tracker.log()
+        # The first gaze shift is sent once: it must find this reader already matched.
+        assert client.wait_for_publisher('/icub/head/command', 30), tracker.log()
         replay = subprocess.run([ROOT / '.venv' / 'bin' / 'icub_replay', path, '--topics', '/object_detector/target',
                                  '/icub/joint_states', '/icub/camera/camera_info', '--wait-for-subscribers', '20'],
                                 env=ros_env, capture_output=True, text=True, timeout=120)

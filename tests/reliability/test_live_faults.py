@@ -304,6 +304,8 @@ def test_malformed_messages_are_refused_with_a_throttled_warning_and_nothing_mov
     time.sleep(1.0)
     setpoints_before = len([m for _, m in list(live.setpoints) if m.header.frame_id != 'malformed-test'])
     heard_on_head = live.client.collect(JointState, '/icub/head/command', COMMAND)
+    # Matched before the matrix, so "no head command heard" means none was sent.
+    assert live.client.wait_for_publisher('/icub/head/command', 15)
     arm_before = live.arm_position()
     publishers = {}
     report, failures = {}, []
