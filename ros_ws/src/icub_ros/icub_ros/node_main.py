@@ -70,7 +70,9 @@ def executor_kind() -> str:
     five processes from 138% to 98% of a core, the network node from 18% to 6%, since the
     SingleThreadedExecutor rebuilds its wait set in Python for every callback. It is not the
     default: with it, the recording round-trip tests (a fresh detector and tracker fed by the
-    replay) failed in one of two CI runs, and the cause is not yet found."""
+    replay) failed in one of two CI runs. A likely cause, since fixed in those tests (their
+    readers were not matched before the replay), is in docs/architecture.md; it has not been
+    tried again."""
     kind = os.environ.get(EXECUTOR_VARIABLE, 'single')
     if kind not in EXECUTORS:
         raise StartupError(f'{EXECUTOR_VARIABLE}={kind!r}: use one of {", ".join(EXECUTORS)}')
