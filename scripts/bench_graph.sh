@@ -2,10 +2,11 @@
 # Latency of the live graph, one JSON line: command -> first arm set-point, network step time,
 # joint state -> set-point. Starts its own graph (run_graph.sh) and stops it by PID.
 #   scripts/bench_graph.sh [--repeats N] [--publisher-per-command]
-#   scripts/bench_graph.sh --viewer [--rounds R] [--repeats N] [--browser-niceness K]   joint-state rate and command
-#       latency with the viewer (node + a headless Chromium tab) off and on, alternating, one run
+#   scripts/bench_graph.sh --viewer [--rounds R] [--repeats N] [--browser-niceness K] [--idle-class]
+#       [--on node|camera-subscriber|busy-loop [--duty D]]   joint-state rate and command latency with the
+#       viewer (node + a headless Chromium tab, or a stand-in) off and on, alternating, one run
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n '2,6p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 LOG_DIR="${BENCH_LOG_DIR:-$ROOT/out/logs-bench}"

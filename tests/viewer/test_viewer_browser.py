@@ -25,7 +25,10 @@ def live(ros_env, ros_context, tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def viewer_url(live, ros_env, tmp_path_factory):
-    viewer = NodeProcess('icub_viewer', ros_env, ['--ros-args', '-p', 'port:=0'],
+    # Niceness 0, not the node's default 10: the tests assert a page rate (5 Hz or more), and a
+    # niced node yields that rate to whatever else runs, here the graph, Chromium and pytest on
+    # two cores (it heard camera 4.5/s, joint states 28/s in the flake docs/viewer.md records).
+    viewer = NodeProcess('icub_viewer', ros_env, ['--ros-args', '-p', 'port:=0', '-p', 'niceness:=0'],
                          tmp_path_factory.mktemp('viewer-logs'))
     try:
         found = wait_for(lambda: re.search(r'viewer at (http://127\.0\.0\.1:\d+/)', viewer.log()), 30)

@@ -32,6 +32,7 @@ from icub_ros import paths, qos
 from icub_ros.stamps import stamp_seconds
 
 from .browser import headless_chromium
+from .stand_ins import KINDS, StandIn, make_idle
 
 JOINT_STATES = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -202,7 +203,7 @@ def processes_with(fragment: str) -> list[int]:
 class Viewer:
     """The viewer node as a process (stopped by its PID) with one browser tab on its page."""
 
-    def __init__(self, browser, log_dir: Path):
+    def __init__(self, browser, log_dir: Path, idle_class: bool = False):
         self.log_path = log_dir / f'icub_viewer-bench-{os.getpid()}.log'
         self.log = open(self.log_path, 'w')
         script = Path(sys.executable).with_name('icub_viewer')  # the venv's, beside this Python
@@ -222,6 +223,8 @@ class Viewer:
             self.stop()
             raise RuntimeError(f'the viewer did not start: see {self.log_path}')
         self.page = browser.new_page()
+        if idle_class:  # the node and the whole browser, the new tab's renderer included
+            make_idle([self.process.pid] + processes_with(browser.profile_dir))
         self.page.goto(url)
         self.page.wait_for_function('window.viewerStats.cameraFrames > 5', timeout=30_000)
 
@@ -294,6 +297,14 @@ def main(argv=None) -> int:
     parser.add_argument('--browser-niceness', type=int, default=0, choices=range(0, 20), metavar='0..19',
                         help='niceness of the browser while its tab is open (default 0: as a user\'s); '
                              'the viewer node sets its own (its niceness parameter, 10)')
+    parser.add_argument('--idle-class', action='store_true',
+                        help='the viewer node and the browser in SCHED_IDLE while on: a waking graph node takes '
+                             'their core at once')
+    parser.add_argument('--on', default='viewer', choices=('viewer',) + KINDS,
+                        help='what runs in the on phases (default: the viewer and its tab); the others find '
+                             'where the cost lands (icub_viewer/stand_ins.py)')
+    parser.add_argument('--duty', type=float, default=0.45,
+                        help='busy share of the busy-loop stand-in (default 0.45: the viewer and its tab)')
     parser.add_argument('--stamps-to', help=argparse.SUPPRESS)  # the counter process (record_joint_stamps)
     args = parser.parse_args(argv)
     if args.stamps_to:
@@ -322,11 +333,15 @@ def main(argv=None) -> int:
                 for condition in ('off', 'on'):
                     print(f'icub_viewer_bench: round {round_ + 1}/{args.rounds}, viewer {condition}',
                           file=sys.stderr, flush=True)
-                    viewer = Viewer(browser, log_dir) if condition == 'on' else None
+                    viewer = stand_in = None
+                    if condition == 'on' and args.on == 'viewer':
+                        viewer = Viewer(browser, log_dir, args.idle_class)
+                    elif condition == 'on':
+                        stand_in = StandIn(args.on, args.duty, log_dir)
                     try:
                         browser_pids = processes_with(browser.profile_dir)
                         renice(browser_pids, args.browser_niceness if viewer else 0)
-                        pids = [viewer.process.pid] if viewer else []
+                        pids = [viewer.process.pid] if viewer else [stand_in.process.pid] if stand_in else []
                         before = (cpu_seconds(pids), cpu_seconds(browser_pids), time.monotonic())
                         nodes_before = {name: cpu_seconds([pid]) for name, pid in nodes.items()}
                         frames = viewer.frames() if viewer else 0
@@ -334,8 +349,9 @@ def main(argv=None) -> int:
                         spent = time.monotonic() - before[2]
                         for name, pid in nodes.items():
                             node_cpu[condition][name].append((cpu_seconds([pid]) - nodes_before[name]) / spent * 100)
-                        if viewer:
+                        if pids:
                             cpu['viewer'].append((cpu_seconds(pids) - before[0]) / spent * 100)
+                        if viewer:
                             cpu['browser'].append((cpu_seconds(browser_pids) - before[1]) / spent * 100)
                             phase['page_frames_hz'] = (viewer.frames() - frames) / spent
                         # The graph's rate, as the counter process heard it; this process's beside it.
@@ -345,22 +361,26 @@ def main(argv=None) -> int:
                     finally:
                         if viewer:
                             viewer.stop()
+                        if stand_in:
+                            stand_in.stop()
         off, on = condition_figures(phases['off']), condition_figures(phases['on'])
         def ratio(key, stat=None):
             a, b = (on[key].get(stat), off[key].get(stat)) if stat else (on[key], off[key])
             return round(a / b, 3) if a is not None and b else None
         print(json.dumps({
             'command': args.command, 'rounds': args.rounds, 'repeats_per_phase': args.repeats,
-            'browser_niceness': args.browser_niceness,
+            'browser_niceness': args.browser_niceness, 'idle_class': args.idle_class, 'on': args.on,
+            **({'duty': args.duty} if args.on == 'busy-loop' else {}),
             'viewer_off': off, 'viewer_on': on,
             'on_over_off': {
                 'joint_state_hz': ratio('joint_state_hz'),
                 'command_to_first_setpoint_ms_median': ratio('command_to_first_setpoint_ms', 'median'),
                 'joint_state_to_setpoint_ms_median': ratio('joint_state_to_setpoint_ms', 'median'),
             },
-            'page_frames_hz': round(float(np.mean([p['page_frames_hz'] for p in phases['on']])), 2),
+            # The viewer node's share of a core, or the stand-in's.
             'viewer_cpu_percent': round(float(np.mean(cpu['viewer'])), 1),
-            'browser_cpu_percent': round(float(np.mean(cpu['browser'])), 1),
+            **({'page_frames_hz': round(float(np.mean([p['page_frames_hz'] for p in phases['on']])), 2),
+                'browser_cpu_percent': round(float(np.mean(cpu['browser'])), 1)} if args.on == 'viewer' else {}),
             # Each graph node's share of a core in each condition: where the viewer's cost lands.
             'graph_node_cpu_percent': {condition: {name: round(float(np.mean(v)), 1) for name, v in shares.items() if v}
                                        for condition, shares in node_cpu.items()},
