@@ -31,6 +31,7 @@ from std_msgs.msg import Float32MultiArray, String
 from icub_ros import paths, qos
 from icub_ros.stamps import stamp_seconds
 
+from .bench_stats import paired_ratio_interval, ratio_interval, verdict
 from .browser import headless_chromium
 from .stand_ins import KINDS, StandIn, make_idle
 
@@ -367,16 +368,28 @@ def main(argv=None) -> int:
         def ratio(key, stat=None):
             a, b = (on[key].get(stat), off[key].get(stat)) if stat else (on[key], off[key])
             return round(a / b, 3) if a is not None and b else None
+        by_round = {condition: [p['joint_state_hz'] for p in phases[condition]] for condition in phases}
+        every = lambda condition, key: [v for p in phases[condition] for v in p[key]]  # noqa: E731
+        intervals = {
+            'joint_state_hz': paired_ratio_interval(by_round['on'], by_round['off']),
+            'command_to_first_setpoint_ms_median': ratio_interval(every('on', 'first_setpoint_ms'),
+                                                                  every('off', 'first_setpoint_ms')),
+            'joint_state_to_setpoint_ms_median': ratio_interval(every('on', 'loop_ms'), every('off', 'loop_ms')),
+        }
         print(json.dumps({
             'command': args.command, 'rounds': args.rounds, 'repeats_per_phase': args.repeats,
             'browser_niceness': args.browser_niceness, 'idle_class': args.idle_class, 'on': args.on,
             **({'duty': args.duty} if args.on == 'busy-loop' else {}),
             'viewer_off': off, 'viewer_on': on,
+            'joint_state_hz_by_round': {condition: [round(v, 2) for v in rates] for condition, rates in by_round.items()},
             'on_over_off': {
                 'joint_state_hz': ratio('joint_state_hz'),
                 'command_to_first_setpoint_ms_median': ratio('command_to_first_setpoint_ms', 'median'),
                 'joint_state_to_setpoint_ms_median': ratio('joint_state_to_setpoint_ms', 'median'),
             },
+            # How sure: 95% intervals, and whether each lies within 10% of 1 (bench_stats.py).
+            'on_over_off_95ci': intervals,
+            'verdict_within_10_percent': {key: verdict(interval) for key, interval in intervals.items()},
             # The viewer node's share of a core, or the stand-in's.
             'viewer_cpu_percent': round(float(np.mean(cpu['viewer'])), 1),
             **({'page_frames_hz': round(float(np.mean([p['page_frames_hz'] for p in phases['on']])), 2),
