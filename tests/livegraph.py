@@ -62,6 +62,10 @@ class LiveGraph:
             raise RuntimeError('graph did not come up:\n' + self.logs())
         for publisher in (self.say_pub, self.place_pub):
             assert self.client.wait_for_subscriber(publisher, 30)
+        # And this client's readers of the network's set-points and words are matched with its
+        # writers before the first command: a volatile message sent before is heard by nobody.
+        for topic in ('icub/right_arm/command', 'grounding/words'):
+            assert self.client.wait_for_publisher(self.topic(topic), 30), f'no writer matched on {topic}'
 
     def logs(self) -> str:
         return '\n'.join(f'--- {p.name} (alive={p.alive()}) ---\n{p.log()[-3000:]}' for p in self.processes)

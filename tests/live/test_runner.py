@@ -66,17 +66,23 @@ def test_a_command_runs_its_steps_and_finishes_with_the_nearest_action(runner):
     assert accepted.command == 'use [with] knife' and accepted.fields['words'] == 'USE KNIFE'
     assert Grasp('precision') in effects  # the KNIFE is small (paper Sect. 4.2.2)
     steps = [s.fields['step'] for s in statuses(effects, 'executing')]
-    now = 0.1
+    now, heard = 0.1, {0: runner.live.home}  # stamp (ns) -> the arm joints heard with it
     for _ in range(100):  # 12 steps and the finish; bounded, so a broken rule fails, not hangs
         if runner.execution is None:
             break
         now += 0.3
         setpoint = runner.execution.setpoints[-1]
         hear_robot(runner, now, setpoint)  # the arm reached its last set-point
+        heard[int(now * 1e9)] = setpoint
         effects = runner.on_tick(now)
         steps += [s.fields['step'] for s in statuses(effects, 'executing')]
     assert steps == list(range(1, 13))
     done = statuses(effects, 'done')[0]
+    # Each executed row names the joint state it was read from, and holds that state's joints.
+    stamps = done.fields['executed_stamps_ns']
+    assert len(stamps) == 13 and stamps[0] == 0 and stamps == sorted(set(stamps))
+    for stamp, row in zip(stamps, done.fields['executed_rad']):
+        np.testing.assert_allclose(row, heard[stamp], atol=1e-5)
     assert done.fields['nearest_action'] == 'CHOP'
     assert Grasp('release') in effects and Words(done.fields['words_out']) in effects
     home = [e for e in effects if isinstance(e, Setpoint)][0]

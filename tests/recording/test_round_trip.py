@@ -116,6 +116,10 @@ def test_offline_dtw_from_the_file_equals_the_done_status(episode):
     assert command.done['dtw'] == done['dtw']
     assert command.executed_rad.shape == (13, 7)
     np.testing.assert_allclose(command.executed_rad, np.array(done['executed_rad']), atol=1e-5 + 1e-9)
+    # The rows are the very joint states the network read (by the stamps its status names),
+    # not near-equal ones: a still arm's states agree to the status's rounding, and one of those
+    # in place of another moved a distance across a rounding edge (PAINT 2.6047 against 2.6048).
+    assert command.joint_stamps_ns == done['executed_stamps_ns']
     references = {s['action']: s['joints_rad'] for s in DATASET['sequences'] if s['stage'] == 2}
     offline = {name: round(d, 4) for name, d in command.dtw_to(references).items()}
     assert offline == done['dtw']

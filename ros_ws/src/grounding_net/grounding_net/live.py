@@ -32,6 +32,7 @@ class Execution:
     step: int = 0
     state: np.ndarray | None = None
     measured: list = field(default_factory=list)
+    measured_stamps_ns: list = field(default_factory=list)  # the joint state each row was read from
     setpoints: list = field(default_factory=list)
     outputs: list = field(default_factory=list)
 

@@ -358,6 +358,7 @@ class CommandRunner:
         self.last_step_at = now
         started = time.perf_counter()  # a measurement of the network's cost, not a rule's clock
         setpoint = self.live.advance(self.execution, joints)
+        self.execution.measured_stamps_ns.append(self.joint_stamp_ns)  # `joints` is the newest state's
         net_step_ms = (time.perf_counter() - started) * 1e3
         return [Setpoint(tuple(float(v) for v in setpoint)),
                 Status('executing', self.execution.text, {
@@ -367,6 +368,11 @@ class CommandRunner:
     def _finish(self) -> list:
         execution, self.execution = self.execution, None
         summary = self.live.finish(execution, self.joints.value)
+        execution.measured_stamps_ns.append(self.joint_stamp_ns)
+        # Which joint state each executed row was read from, by its stamp: a recording then
+        # gives back exactly the rows the network used (the rounded values alone can match
+        # several near-equal states of an arm at rest).
+        summary['executed_stamps_ns'] = list(execution.measured_stamps_ns)
         return [Grasp('release'),
                 Setpoint(tuple(float(v) for v in self.live.home)),  # the next command starts where the data did
                 Words(summary['words_out']),

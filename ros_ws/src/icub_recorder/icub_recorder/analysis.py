@@ -77,6 +77,11 @@ def recorded_command(episode: Episode, command: str, arm_joints, tolerance: floa
         raise EpisodeError(f'{episode.path}: no {JOINTS} with the arm joints recorded')
     stamps = np.array([t for t, _ in joints], dtype=np.int64)
     arm = np.array([q for _, q in joints], dtype=float)
+    by_stamp = mine[-1].get('executed_stamps_ns')
+    if by_stamp is not None and len(by_stamp) == len(reported):
+        return _rows_by_stamp(episode, command, mine, reported, by_stamp, stamps, arm, tolerance)
+    # An older file, whose done status names no stamps: each row is the first recorded state
+    # that equals it to the status's rounding (near-equal states of a still arm can stand in).
     rows, chosen, after = [], [], -1
     for k, row in enumerate(reported):
         # In order: each row is read no earlier than the previous one.
@@ -88,3 +93,21 @@ def recorded_command(episode: Episode, command: str, arm_joints, tolerance: floa
         chosen.append(after)
         rows.append(arm[after])
     return RecordedCommand(command, mine, np.array(rows), [int(stamps[i]) for i in chosen])
+
+
+def _rows_by_stamp(episode, command, mine, reported, by_stamp, stamps, arm, tolerance) -> RecordedCommand:
+    """The rows the network read, found by the stamps its done status names."""
+    first_with = {}
+    for i, stamp in enumerate(stamps.tolist()):
+        first_with.setdefault(stamp, i)
+    chosen = []
+    for k, stamp in enumerate(by_stamp):
+        i = first_with.get(int(stamp))
+        if i is None:
+            raise EpisodeError(f'{episode.path}: row {k} of the executed trajectory of {command!r} was read from '
+                               f'the joint state stamped {int(stamp) * 1e-9:.6f} s, which was not recorded')
+        if np.abs(arm[i] - reported[k]).max() > tolerance:
+            raise EpisodeError(f'{episode.path}: row {k} of the executed trajectory of {command!r} differs from '
+                               f'the recorded joint state stamped {int(stamp) * 1e-9:.6f} s')
+        chosen.append(i)
+    return RecordedCommand(command, mine, arm[chosen], [int(stamps[i]) for i in chosen])
