@@ -72,7 +72,7 @@ class ICubBridge(Node):
 
         # A driver publishes its streams reliable (REP-2003): best-effort and reliable
         # subscribers can both connect.
-        self.joint_pub = self.create_publisher(JointState, 'icub/joint_states', qos.SENSOR_PUBLISHER)
+        self.joint_pub = self.create_publisher(JointState, 'icub/joint_states', qos.JOINT_STATE_PUBLISHER)
         self.image_pub = self.create_publisher(Image, 'icub/camera/image_raw', qos.SENSOR_PUBLISHER)
         self.info_pub = self.create_publisher(CameraInfo, 'icub/camera/camera_info', qos.SENSOR_PUBLISHER)
         for topic, apply in (('icub/right_arm/command', self.core.command_arm),

@@ -9,6 +9,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 # Publisher side of a sensor stream (joint states, camera, segmentation, target).
 SENSOR_PUBLISHER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
+# The joint states' publisher keeps a second of them (100 at 100 Hz), not 10: a reliable
+# reader (the recorder, a counter) that stalls for more than 0.1 s would otherwise lose the
+# states the writer overwrote before they were acknowledged (the recorder lost 13 of 585 in a
+# CI run while a best-effort test subscriber heard all 585). Publishing never waits on it.
+JOINT_STATE_PUBLISHER = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                   history=HistoryPolicy.KEEP_LAST)
 # Subscriber side of a sensor stream.
 SENSOR_SUBSCRIBER = qos_profile_sensor_data
 # Commands and words: every message matters, none is replayed to a late joiner.

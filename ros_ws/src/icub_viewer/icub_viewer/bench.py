@@ -381,7 +381,8 @@ def main(argv=None) -> int:
             'browser_niceness': args.browser_niceness, 'idle_class': args.idle_class, 'on': args.on,
             **({'duty': args.duty} if args.on == 'busy-loop' else {}),
             'viewer_off': off, 'viewer_on': on,
-            'joint_state_hz_by_round': {condition: [round(v, 2) for v in rates] for condition, rates in by_round.items()},
+            'joint_state_hz_by_round': {condition: [round(v, 2) for v in rates]
+                                        for condition, rates in by_round.items()},
             'on_over_off': {
                 'joint_state_hz': ratio('joint_state_hz'),
                 'command_to_first_setpoint_ms_median': ratio('command_to_first_setpoint_ms', 'median'),
