@@ -33,7 +33,7 @@ from icub_ros.stamps import stamp_seconds
 
 from .bench_stats import paired_ratio_interval, ratio_interval, verdict
 from .browser import headless_chromium
-from .stand_ins import KINDS, StandIn, make_idle
+from .stand_ins import KINDS, StandIn, make_idle, stop_process
 
 JOINT_STATES = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -235,13 +235,7 @@ class Viewer:
     def stop(self):
         if getattr(self, 'page', None) is not None:
             self.page.close()
-        if self.process.poll() is None:
-            self.process.send_signal(2)  # SIGINT: the node's clean shutdown
-            try:
-                self.process.wait(10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait(5)
+        stop_process(self.process)
         self.log.close()
 
 

@@ -61,6 +61,17 @@ def camera_subscriber() -> None:
         rclpy.try_shutdown()
 
 
+def stop_process(process: subprocess.Popen) -> None:
+    """SIGINT (a node's clean shutdown), then SIGKILL after 10 s: by its PID, as started here."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(5)
+
+
 class StandIn:
     """One stand-in process, started here and stopped by its PID."""
 
@@ -75,13 +86,7 @@ class StandIn:
         time.sleep(3.0)  # DDS discovery and the node's start, outside the measured phase
 
     def stop(self) -> None:
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait(5)
+        stop_process(self.process)
         self.log.close()
 
 
