@@ -44,4 +44,5 @@ def test_per_round_ratios_are_paired():
 def test_too_little_to_tell_is_undecided():
     assert ratio_interval([1.0], [1.0, 2.0]) is None
     assert paired_ratio_interval([1.0, 2.0], [1.0]) is None
+    assert paired_ratio_interval([90.8, 94.3], [96.7, 98.9]) is None  # two rounds: no interval
     assert verdict(None) == 'undecided'

@@ -11,6 +11,7 @@ import numpy as np
 BOUND = 0.10      # the issue's criterion: on and off differ by 10% or less
 RESAMPLES = 4000
 LEVEL = 0.95
+MIN_ROUNDS = 4    # fewer per-round ratios give an interval that is only their min and max
 
 
 def ratio_interval(on, off, statistic=np.median, seed: int = 0) -> tuple[float, float] | None:
@@ -31,7 +32,7 @@ def paired_ratio_interval(on, off, seed: int = 0) -> tuple[float, float] | None:
     """A bootstrap interval of the mean of per-round ratios on_k / off_k: each round's off and
     on phases ran next to each other, so a change of the machine's load falls on both."""
     on, off = np.asarray(on, dtype=float), np.asarray(off, dtype=float)
-    if on.size != off.size or on.size < 2 or np.any(off <= 0):
+    if on.size != off.size or on.size < MIN_ROUNDS or np.any(off <= 0):
         return None
     ratios = on / off
     rng = np.random.default_rng(seed)
