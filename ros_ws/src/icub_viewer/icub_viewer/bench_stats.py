@@ -24,8 +24,7 @@ def ratio_interval(on, off, statistic=np.median, seed: int = 0) -> tuple[float, 
     a = statistic(rng.choice(on, (RESAMPLES, on.size)), axis=1)
     b = statistic(rng.choice(off, (RESAMPLES, off.size)), axis=1)
     ratios = a[b > 0] / b[b > 0]
-    tail = (1.0 - LEVEL) / 2 * 100
-    return round(float(np.percentile(ratios, tail)), 3), round(float(np.percentile(ratios, 100 - tail)), 3)
+    return _central(ratios)
 
 
 def paired_ratio_interval(on, off, seed: int = 0) -> tuple[float, float] | None:
@@ -37,8 +36,13 @@ def paired_ratio_interval(on, off, seed: int = 0) -> tuple[float, float] | None:
     ratios = on / off
     rng = np.random.default_rng(seed)
     means = rng.choice(ratios, (RESAMPLES, ratios.size)).mean(axis=1)
+    return _central(means)
+
+
+def _central(samples) -> tuple[float, float]:
+    """The central LEVEL share of bootstrap samples, as (low, high)."""
     tail = (1.0 - LEVEL) / 2 * 100
-    return round(float(np.percentile(means, tail)), 3), round(float(np.percentile(means, 100 - tail)), 3)
+    return round(float(np.percentile(samples, tail)), 3), round(float(np.percentile(samples, 100 - tail)), 3)
 
 
 def verdict(interval: tuple[float, float] | None, bound: float = BOUND) -> str:
