@@ -87,8 +87,7 @@ if [[ $RECORD == 1 ]]; then
   RECORDER_PID=$!
   for _ in $(seq 300); do [[ -f "$recorder_ready" ]] && break; sleep 0.1; done
   [[ -f "$recorder_ready" ]] || { echo "demo: the recorder did not start:" >&2; tail -n 5 "$LOG_DIR/icub_record.log" >&2; exit 1; }
-  rm -f "$recorder_ready"
-  sleep 1  # its readers matched by every publisher
+  rm -f "$recorder_ready"  # it was touched once its readers had matched every publisher
   echo "demo: recording each command to $OUT/recordings/"
 fi
 echo "demo: graph up; commands:"

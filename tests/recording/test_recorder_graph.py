@@ -59,17 +59,17 @@ def start_recorder(path, ros_env, tmp_path, *args):
     return process, ready
 
 
-def subscribed(graph, count=1):
-    return wait_for(lambda: graph.node.count_subscribers(JOINTS) >= count
-                    and graph.node.count_subscribers(CAMERA) >= count, 20)
+def recording_from_now(robot, ready) -> bool:
+    """The recorder says its readers matched our writers, and our writers matched them back."""
+    return wait_for(lambda: ready.exists() and robot.joints.get_subscription_count() >= 1
+                    and robot.camera.get_subscription_count() >= 1, 20)
 
 
 def test_every_published_message_is_recorded(graph, ros_env, tmp_path):
     robot = SyntheticRobot(graph)
     path = tmp_path / 'rates.mcap'
-    recorder, _ = start_recorder(path, ros_env, tmp_path, JOINTS, CAMERA)
-    assert subscribed(graph), recorder.log()
-    time.sleep(1.0)  # the recorder's reader is matched on both sides
+    recorder, ready = start_recorder(path, ros_env, tmp_path, JOINTS, CAMERA)
+    assert recording_from_now(robot, ready), recorder.log()
     cpu_before = cpu_seconds(recorder.pid)
     robot.run(6.0)
     time.sleep(1.0)
@@ -88,12 +88,26 @@ def test_every_published_message_is_recorded(graph, ros_env, tmp_path):
         assert sum(c.msgcount for c in reader.connections) == sum(robot.published.values())
 
 
+def test_nothing_published_after_the_ready_file_is_missed(graph, ros_env, tmp_path):
+    """Scripts start their scene when the ready file appears: it must mean matched, not only
+    subscribed. The robot's writers exist first, as a running graph's do."""
+    robot = SyntheticRobot(graph)
+    path = tmp_path / 'from_ready.mcap'
+    recorder, ready = start_recorder(path, ros_env, tmp_path, JOINTS, CAMERA)
+    assert wait_for(ready.exists, 20), recorder.log()
+    robot.run(2.0)
+    time.sleep(0.5)
+    assert recorder.stop() == 0, recorder.log()
+    episode = Episode.open(path)
+    assert {topic: episode.counts[topic] for topic in (JOINTS, CAMERA)} == robot.published, recorder.log()
+    assert 'ready: every publisher of the 2 recorded topics is matched' in recorder.log()
+
+
 def test_sigkill_leaves_the_file_readable_up_to_the_last_chunk(graph, ros_env, tmp_path):
     robot = SyntheticRobot(graph)
     path = tmp_path / 'killed.mcap'
-    recorder, _ = start_recorder(path, ros_env, tmp_path, JOINTS, CAMERA, '--flush-period', '0.5')
-    assert subscribed(graph), recorder.log()
-    time.sleep(1.0)
+    recorder, ready = start_recorder(path, ros_env, tmp_path, JOINTS, CAMERA, '--flush-period', '0.5')
+    assert recording_from_now(robot, ready), recorder.log()
     killed = {}
 
     def kill_at(now):

@@ -53,8 +53,7 @@ def episode(ros_env, ros_context, tmp_path_factory):
         ready = folder / 'ready'
         recorder = NodeProcess('icub_record', ros_env, ['--per-command', '-o', str(folder), '--commands', '1',
                                                         '--ready-file', str(ready)], logs)
-        assert wait_for(ready.exists, 30), recorder.log()
-        time.sleep(1.0)  # the recorder's readers matched by every publisher
+        assert wait_for(ready.exists, 30), recorder.log()  # its readers matched by every publisher
         graph.place(TOOL, DATASET['features'][TOOL], timeout=60)  # a loaded machine settles slowly
         done = graph.say(COMMAND)[-1]
         assert done['state'] == 'done', done
@@ -172,6 +171,11 @@ def test_replayed_targets_give_a_fresh_tracker_the_same_first_gaze_shift(episode
     path = episode['path']
     live = [list(m.position) for _, m in Episode.open(path).decoded(['/icub/head/command'])]
     assert live, 'the live tracker sent no gaze shift'
+    # From its first: a recording that missed the tool's first targets and the shift they
+    # caused would start the fresh tracker on frames the live one ignored (it was moving).
+    first = {topic: next(Episode.open(path).messages([topic])).sequence
+             for topic in ('/icub/head/command', '/object_detector/target')}
+    assert first == {'/icub/head/command': 1, '/object_detector/target': 1}, f'first recorded sequence numbers: {first}'
     client = GraphClient('tracker_replay_test')
     commands = client.collect(JointState, '/icub/head/command', COMMAND)
     tracker = NodeProcess('head_tracker', ros_env, [], episode['logs'])

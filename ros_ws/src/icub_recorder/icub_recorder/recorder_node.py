@@ -25,6 +25,9 @@ from .schemas import SchemaError
 from .topics import OfferedQos, contract_name, graph_topics, qos_metadata, subscription_qos
 
 DISCOVERY_PERIOD_S = 0.2
+# Our readers see a publisher matched before its writer has necessarily matched them back
+# (two discovery messages, one each way); this margin is for the writer's side, unseen here.
+READY_MARGIN_S = 0.3
 
 
 def parse_args(argv):
@@ -51,7 +54,8 @@ def parse_args(argv):
                         help='seconds to wait for a publisher of a topic that is not one of the graph\'s')
     parser.add_argument('--metadata', action='append', default=[], metavar='KEY=VALUE',
                         help='added to the file\'s "recording" metadata')
-    parser.add_argument('--ready-file', help='touched once every topic is subscribed to (for scripts)')
+    parser.add_argument('--ready-file', help='touched once our reader of every topic has matched every '
+                        'publisher the graph has: from then on nothing they publish is missed')
     args = parser.parse_args(argv)
     for item in args.metadata:
         if '=' not in item:
@@ -147,6 +151,9 @@ def run(args) -> int:
             # Set when the recording should end: one executor spin until then, not a loop
             # of spin_once calls, whose per-call cost would hold the 100 Hz stream back.
             self.stopped = Future()
+            self.ready_since = None
+            self.announced_ready = False
+            self.warned_unmatched = False
             self._discover()
             self.create_timer(DISCOVERY_PERIOD_S, self._discover)
             self.create_timer(args.flush_period, self._flush)
@@ -177,9 +184,35 @@ def run(args) -> int:
             if missing and waited > args.discovery_timeout:
                 self.fail(f'unknown topic {missing[0]}: not one of the graph\'s topics and no publisher '
                           f'of it appeared within {args.discovery_timeout:g} s')
-            if args.ready_file and not [t for t in self.wanted if t not in self.subscribed
-                                        and t in args.known and graph_types.get(t)]:
+            if args.ready_file and not self.announced_ready:
+                self._announce_when_matched(waited)
+
+        def _announce_when_matched(self, waited: float):
+            unmatched = self._unmatched()
+            if unmatched:
+                self.ready_since = None  # (again) a publisher to wait for
+                if waited > args.discovery_timeout and not self.warned_unmatched:
+                    self.warned_unmatched = True
+                    self.get_logger().warning(f'not ready after {waited:.0f} s: a publisher of '
+                                              f'{", ".join(unmatched)} is not matched (incompatible QoS?)')
+                return
+            if self.ready_since is None:
+                self.ready_since = time.monotonic()
+            elif time.monotonic() - self.ready_since >= READY_MARGIN_S:
                 Path(args.ready_file).touch()
+                self.announced_ready = True
+                self.get_logger().info(f'ready: every publisher of the {len(self.subscribed)} recorded topics '
+                                       'is matched')
+
+        def _unmatched(self) -> list[str]:
+            """The wanted topics with a publisher that no reader of ours has matched yet."""
+            unmatched = []
+            for topic in self.wanted:
+                publishers = self.count_publishers(topic)
+                subscription = self.subscriptions_by_topic.get(topic)
+                if publishers and (subscription is None or subscription.get_publisher_count() < publishers):
+                    unmatched.append(topic)
+            return unmatched
 
         def _subscribe(self, topic, type_name, qos, offered):
             from .schemas import message_class
