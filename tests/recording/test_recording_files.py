@@ -21,7 +21,7 @@ from icub_recorder.episode_writer import EpisodeWriter, RecordingError
 from icub_recorder.outcome import OutcomeTracker
 from icub_recorder.schedule import ReplayTiming, parse_offered_qos, pass_length_ns
 from icub_recorder.schemas import SchemaError, message_class, ros2msg_schema
-from icub_recorder.topics import GRAPH_TOPICS, OfferedQos, graph_topics, qos_metadata, subscription_qos
+from icub_recorder.topics import GRAPH_TOPICS, OfferedQos, graph_topics, not_ready_for, qos_metadata, subscription_qos
 
 VENV_BIN = ROOT / '.venv' / 'bin'
 
@@ -229,6 +229,20 @@ def test_subscription_qos_follows_the_publishers():
     assert parse_offered_qos(qos_metadata([best_effort])) == (False, False)
     assert parse_offered_qos(qos_metadata([OfferedQos(True, True)])) == (True, True)
     assert parse_offered_qos('') == (True, False)
+
+
+def test_ready_waits_for_every_stream_and_every_publisher():
+    """A CI run recorded the joint states and camera from 1.2 s after the ready file: the
+    recorder had not discovered the bridge's writers yet, and none found counted as ready."""
+    assert not_ready_for('/icub/joint_states', 0, None) == 'no publisher found yet'
+    assert not_ready_for('/icub/joint_states', 1, None) == 'not subscribed yet'
+    assert not_ready_for('/icub/joint_states', 2, 1) == '1 of its 2 publishers matched'
+    assert not_ready_for('/icub/joint_states', 1, 1) is None
+    assert not_ready_for('/grounding/command', 0, 0) is None  # nobody has to have sent a command
+    assert not_ready_for('/grounding/command', 1, 0) == '0 of its 1 publishers matched'
+    assert not_ready_for('/grounding/status', 0, 0) is None  # latched: a late match still gets it
+    assert not_ready_for('/robot1/icub/camera/image_raw', 0, None, '/robot1') == 'no publisher found yet'
+    assert not_ready_for('/robot1/sim/object', 0, 0, '/robot1') is None
 
 
 def test_a_namespaced_graph_is_recorded_in_its_namespace():

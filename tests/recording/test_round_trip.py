@@ -34,6 +34,7 @@ pytestmark = pytest.mark.graph
 DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')
 COMMAND, TOOL = 'USE KNIFE', 'KNIFE'
 JOINTS, CAMERA = '/icub/joint_states', '/icub/camera/image_raw'
+TARGET = '/object_detector/target'
 
 
 def stamp_ns(header):
@@ -66,6 +67,11 @@ def episode(ros_env, ros_context, tmp_path_factory):
         graph.close()
     files = sorted(folder.glob('*.mcap'))
     assert [f.name for f in files] == ['01_USE_KNIFE.mcap'], (files, recorder.log())
+    # The replays below feed fresh nodes the scene from before the tool came: the streams
+    # must have been recorded from then, not from a late discovery of the bridge's writers.
+    recorded = Episode.open(files[0])
+    first_ms = {t: next(recorded.messages([t])).log_time_ns // 1_000_000 for t in (*CAMERA_TOPICS, TARGET)}
+    assert max(first_ms[t] for t in CAMERA_TOPICS) < first_ms[TARGET], (first_ms, recorder.log())
     return {'path': files[0], 'done': done, 'received': received, 'topics': live_targets, 'logs': logs}
 
 
@@ -129,10 +135,10 @@ def test_replayed_camera_gives_a_fresh_detector_the_same_detections(episode, ros
     path = episode['path']
     recording = Episode.open(path)
     live_targets = {stamp_ns(m.header): (m.point.x, m.point.y, m.point.z)
-                    for _, m in recording.decoded(['/object_detector/target'])}
+                    for _, m in recording.decoded([TARGET])}
     live_features = [tuple(m.data) for _, m in recording.decoded(['/object_detector/features'])]
     client = GraphClient('replay_test')
-    targets = client.collect(PointStamped, '/object_detector/target')
+    targets = client.collect(PointStamped, TARGET)
     features = client.collect(Float32MultiArray, '/object_detector/features',
                               __import__('icub_ros.qos', fromlist=['LATEST']).LATEST)
     detector = NodeProcess('object_detector', ros_env, [], episode['logs'])
@@ -140,7 +146,7 @@ def test_replayed_camera_gives_a_fresh_detector_the_same_detections(episode, ros
         assert wait_for(lambda: client.node.count_subscribers(CAMERA) >= 1, 60), detector.log()
         # This reader must be matched with the fresh detector's writer before the first frame
         # is replayed, or the first detections go to nobody (the perception test's flake).
-        assert client.wait_for_publisher('/object_detector/target', 30), detector.log()
+        assert client.wait_for_publisher(TARGET, 30), detector.log()
         assert client.wait_for_publisher('/object_detector/features', 30), detector.log()
         replay = subprocess.run([ROOT / '.venv' / 'bin' / 'icub_replay', path, '--topics', *CAMERA_TOPICS,
                                  '--wait-for-subscribers', '20'], env=ros_env, capture_output=True, text=True,
@@ -174,16 +180,16 @@ def test_replayed_targets_give_a_fresh_tracker_the_same_first_gaze_shift(episode
     # From its first: a recording that missed the tool's first targets and the shift they
     # caused would start the fresh tracker on frames the live one ignored (it was moving).
     first = {topic: next(Episode.open(path).messages([topic])).sequence
-             for topic in ('/icub/head/command', '/object_detector/target')}
-    assert first == {'/icub/head/command': 1, '/object_detector/target': 1}, f'first recorded sequence numbers: {first}'
+             for topic in ('/icub/head/command', TARGET)}
+    assert first == {'/icub/head/command': 1, TARGET: 1}, f'first recorded sequence numbers: {first}'
     client = GraphClient('tracker_replay_test')
     commands = client.collect(JointState, '/icub/head/command', COMMAND)
     tracker = NodeProcess('head_tracker', ros_env, [], episode['logs'])
     try:
-        assert wait_for(lambda: client.node.count_subscribers('/object_detector/target') >= 1, 60), tracker.log()
+        assert wait_for(lambda: client.node.count_subscribers(TARGET) >= 1, 60), tracker.log()
         # The first gaze shift is sent once: it must find this reader already matched.
         assert client.wait_for_publisher('/icub/head/command', 30), tracker.log()
-        replay = subprocess.run([ROOT / '.venv' / 'bin' / 'icub_replay', path, '--topics', '/object_detector/target',
+        replay = subprocess.run([ROOT / '.venv' / 'bin' / 'icub_replay', path, '--topics', TARGET,
                                  '/icub/joint_states', '/icub/camera/camera_info', '--wait-for-subscribers', '20'],
                                 env=ros_env, capture_output=True, text=True, timeout=120)
         assert replay.returncode == 0, replay.stderr

@@ -22,7 +22,7 @@ from pathlib import Path
 from .episode_writer import RecordingError
 from .outcome import OutcomeTracker
 from .schemas import SchemaError
-from .topics import OfferedQos, contract_name, graph_topics, qos_metadata, subscription_qos
+from .topics import OfferedQos, contract_name, graph_topics, not_ready_for, qos_metadata, subscription_qos
 
 DISCOVERY_PERIOD_S = 0.2
 # Our readers see a publisher matched before its writer has necessarily matched them back
@@ -54,8 +54,8 @@ def parse_args(argv):
                         help='seconds to wait for a publisher of a topic that is not one of the graph\'s')
     parser.add_argument('--metadata', action='append', default=[], metavar='KEY=VALUE',
                         help='added to the file\'s "recording" metadata')
-    parser.add_argument('--ready-file', help='touched once our reader of every topic has matched every '
-                        'publisher the graph has: from then on nothing they publish is missed')
+    parser.add_argument('--ready-file', help='touched once every stream has a publisher and every publisher '
+                        'of every topic is matched by our reader: from then on nothing is missed')
     args = parser.parse_args(argv)
     for item in args.metadata:
         if '=' not in item:
@@ -153,7 +153,7 @@ def run(args) -> int:
             self.stopped = Future()
             self.ready_since = None
             self.announced_ready = False
-            self.warned_unmatched = False
+            self.warned_not_ready = False
             self._discover()
             self.create_timer(DISCOVERY_PERIOD_S, self._discover)
             self.create_timer(args.flush_period, self._flush)
@@ -188,13 +188,13 @@ def run(args) -> int:
                 self._announce_when_matched(waited)
 
         def _announce_when_matched(self, waited: float):
-            unmatched = self._unmatched()
-            if unmatched:
+            waiting = self._not_ready()
+            if waiting:
                 self.ready_since = None  # (again) a publisher to wait for
-                if waited > args.discovery_timeout and not self.warned_unmatched:
-                    self.warned_unmatched = True
-                    self.get_logger().warning(f'not ready after {waited:.0f} s: a publisher of '
-                                              f'{", ".join(unmatched)} is not matched (incompatible QoS?)')
+                if waited > args.discovery_timeout and not self.warned_not_ready:
+                    self.warned_not_ready = True
+                    self.get_logger().warning(f'not ready after {waited:.0f} s: '
+                                              + '; '.join(f'{t}: {why}' for t, why in waiting.items()))
                 return
             if self.ready_since is None:
                 self.ready_since = time.monotonic()
@@ -204,15 +204,16 @@ def run(args) -> int:
                 self.get_logger().info(f'ready: every publisher of the {len(self.subscribed)} recorded topics '
                                        'is matched')
 
-        def _unmatched(self) -> list[str]:
-            """The wanted topics with a publisher that no reader of ours has matched yet."""
-            unmatched = []
+        def _not_ready(self) -> dict[str, str]:
+            """The wanted topics whose messages would still be lost, each with why."""
+            waiting = {}
             for topic in self.wanted:
-                publishers = self.count_publishers(topic)
                 subscription = self.subscriptions_by_topic.get(topic)
-                if publishers and (subscription is None or subscription.get_publisher_count() < publishers):
-                    unmatched.append(topic)
-            return unmatched
+                matched = None if subscription is None else subscription.get_publisher_count()
+                why = not_ready_for(topic, self.count_publishers(topic), matched, args.namespace)
+                if why:
+                    waiting[topic] = why
+            return waiting
 
         def _subscribe(self, topic, type_name, qos, offered):
             from .schemas import message_class

@@ -82,6 +82,23 @@ def subscription_qos(topic: str, offered: list[OfferedQos], namespace: str = '')
                            transient_local=all(q.transient_local for q in offered))
 
 
+def not_ready_for(topic: str, publishers: int, matched: int | None, namespace: str = '') -> str | None:
+    """Why a recorder would still lose messages of `topic` (None: it would not).
+
+    `publishers`: how many the graph has discovered; `matched`: how many of them our reader
+    has matched (None: no reader yet). A stream (any topic that is not an event or latched one)
+    needs a publisher found first: until then the recorder cannot even subscribe to it, and a
+    graph's streams run from its start. An event or latched topic may have none (a command
+    nobody sent yet; a latched value a late reader still gets)."""
+    if matched is None and publishers:
+        return 'not subscribed yet'
+    if publishers and matched < publishers:
+        return f'{matched} of its {publishers} publishers matched'
+    if not publishers and contract_name(topic, namespace) not in EVENT_TOPICS + LATCHED_TOPICS:
+        return 'no publisher found yet'
+    return None
+
+
 def qos_metadata(offered: list[OfferedQos], depth: int = 10) -> str:
     """The channel's `offered_qos_profiles`, in the YAML rosbag2 writes, so `ros2 bag play`
     republishes each topic with its original QoS."""
