@@ -175,12 +175,12 @@ def test_replayed_targets_give_a_fresh_tracker_the_same_first_gaze_shift(episode
     computed from the first target and the neck pose at its stamp, is the recorded one."""
     from icub_ros.qos import COMMAND
     path = episode['path']
-    live = [list(m.position) for _, m in Episode.open(path).decoded(['/icub/head/command'])]
+    recording = Episode.open(path)
+    live = [list(m.position) for _, m in recording.decoded(['/icub/head/command'])]
     assert live, 'the live tracker sent no gaze shift'
     # From its first: a recording that missed the tool's first targets and the shift they
     # caused would start the fresh tracker on frames the live one ignored (it was moving).
-    first = {topic: next(Episode.open(path).messages([topic])).sequence
-             for topic in ('/icub/head/command', TARGET)}
+    first = {topic: next(recording.messages([topic])).sequence for topic in ('/icub/head/command', TARGET)}
     assert first == {'/icub/head/command': 1, TARGET: 1}, f'first recorded sequence numbers: {first}'
     client = GraphClient('tracker_replay_test')
     commands = client.collect(JointState, '/icub/head/command', COMMAND)
