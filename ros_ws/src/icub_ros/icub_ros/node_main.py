@@ -62,8 +62,9 @@ def _context_invalid(err: Exception) -> bool:
     return 'context is not valid' in str(err) or not rclpy.ok()
 
 
-def executor_kind() -> str:
-    """Which executor the nodes spin in: ICUB_ROS_EXECUTOR, 'single' unless set.
+def executor_kind(default: str = 'single') -> str:
+    """Which executor the node spins in: ICUB_ROS_EXECUTOR when set, else the node's default
+    ('single' for the graph's nodes; the viewer asks for 'events', docs/viewer.md).
 
     'single' is rclpy's SingleThreadedExecutor. 'events' is rclpy's EventsExecutor
     (rclpy.experimental, C++): measured on the idle graph (docs/architecture.md), it cut the
@@ -73,7 +74,7 @@ def executor_kind() -> str:
     replay) failed in one of two CI runs. A likely cause, since fixed in those tests (their
     readers were not matched before the replay), is in docs/architecture.md; it has not been
     tried again."""
-    kind = os.environ.get(EXECUTOR_VARIABLE, 'single')
+    kind = os.environ.get(EXECUTOR_VARIABLE) or default
     if kind not in EXECUTORS:
         raise StartupError(f'{EXECUTOR_VARIABLE}={kind!r}: use one of {", ".join(EXECUTORS)}')
     return kind
@@ -90,15 +91,16 @@ def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'single') -> N
         executor.shutdown(timeout_sec=0)
 
 
-def run(node_factory: Callable[[], Node], name: str, args=None) -> int:
-    """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status."""
+def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 'single') -> int:
+    """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status.
+    `executor` is the node's default kind (executor_kind)."""
     stop = StopRequest()
     stop.install()  # before the node is built: a Ctrl-C during a slow start is a clean stop too
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         try:
-            kind = executor_kind()
+            kind = executor_kind(executor)
             node = node_factory()
         except (StartupError, ParameterException) as err:
             rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
@@ -123,8 +125,9 @@ def run(node_factory: Callable[[], Node], name: str, args=None) -> int:
     return 0
 
 
-def main_for(node_factory: Callable[[], Node], name: str) -> Callable[..., None]:
-    """A console-script entry point for `node_factory`."""
+def main_for(node_factory: Callable[[], Node], name: str, executor: str = 'single') -> Callable[..., None]:
+    """A console-script entry point for `node_factory`, spun in `executor` unless
+    ICUB_ROS_EXECUTOR names another."""
     def main(args=None):
-        sys.exit(run(node_factory, name, args))
+        sys.exit(run(node_factory, name, args, executor))
     return main

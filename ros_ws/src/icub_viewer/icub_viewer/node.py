@@ -71,7 +71,8 @@ class ViewerNode(Node):
         # to see motion, and a frame skipped here is neither converted nor encoded.
         camera_rate = declare('camera_rate', 8.0, 'camera pictures (and blob outlines) per second sent '
                               'to the page at most', minimum=0.1, maximum=100.0)
-        self.camera_gate, self.outline_gate = RateGate(camera_rate), RateGate(camera_rate)
+        # The outline and the target are drawn with the camera picture, so they need no more.
+        self.camera_gate, self.outline_gate, self.target_gate = (RateGate(camera_rate) for _ in range(3))
         # The segmentation picture is a second view of what the camera picture already shows
         # outlined: pushed a few times a second, it costs the page and this node a third as much.
         self.segmented_gate = RateGate(declare('segmented_rate', 4.0, 'segmentation pictures per second '
@@ -172,6 +173,8 @@ class ViewerNode(Node):
                                                    'width': int(msg.width), 'height': int(msg.height)})
 
     def on_target(self, msg: PointStamped) -> None:
+        if not self.target_gate.due(time.monotonic()):
+            return
         self.server.offer_json('target', {'type': 'target', 'x': round(msg.point.x, 1),
                                           'y': round(msg.point.y, 1), 'area_px': round(msg.point.z)})
 
@@ -238,4 +241,7 @@ def start_viewer() -> ViewerNode:
         raise StartupError(str(err)) from None
 
 
-main = main_for(start_viewer, 'icub_viewer')
+# The EventsExecutor (C++) serves the viewer's ~150 callbacks a second for a third of the
+# CPU the SingleThreadedExecutor took (5.5% against 15.3% of a core with a tab open,
+# docs/viewer.md); every core it leaves is the graph's.
+main = main_for(start_viewer, 'icub_viewer', executor='events')

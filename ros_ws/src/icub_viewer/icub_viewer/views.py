@@ -79,7 +79,9 @@ class JointSampler:
 
 def blob_outline(segmented_rgb: np.ndarray) -> list[list[int]]:
     """The outline of the largest blob in the detector's segmented image (tool on black)."""
-    mask = (segmented_rgb.max(axis=2) > 0).astype(np.uint8)
+    # Any channel lit: OR of the three planes. numpy's max over the short last axis took
+    # ~15% of the node's samples (py-spy); the OR is a few passes over contiguous bytes.
+    mask = segmented_rgb[..., 0] | segmented_rgb[..., 1] | segmented_rgb[..., 2]
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     if not contours:
         return []

@@ -66,8 +66,21 @@ function decodeNext(picture) {
   }).catch(() => {}).finally(() => decodeNext(picture));
 }
 
-// A picture is drawn at most once per animation frame: a camera frame, its outline and its
-// target arrive as three messages, and drawing for each tripled the page's drawing work.
+// Every change on the page costs the browser a frame (style, paint, composite), which on a
+// 2-core machine is taken from the graph (docs/viewer.md). So a text is set only when it
+// differs, and the camera is painted once per picture, its overlay with it.
+function setText(element, text) {
+  if (element.textContent !== text) element.textContent = text;
+}
+
+const STALE_OVERLAY_MS = 300;  // no camera picture for this long: draw a new overlay alone
+
+function redrawIfStale() {
+  const picture = pictures[0];
+  if (performance.now() - (picture.paintedAt ?? -Infinity) > STALE_OVERLAY_MS) drawPicture(picture);
+}
+
+// A picture is drawn at most once per animation frame.
 function drawPicture(picture) {
   if (picture.drawQueued) return;
   picture.drawQueued = true;
@@ -77,6 +90,7 @@ function drawPicture(picture) {
 function paintPicture(picture) {
   const canvas = picture.canvas, ctx = canvas.getContext('2d');
   if (!picture.bitmap) return;
+  picture.paintedAt = performance.now();
   ctx.drawImage(picture.bitmap, 0, 0, canvas.width, canvas.height);
   if (!picture.overlay) return;
   const outline = state.outline;
@@ -135,14 +149,14 @@ const handlers = {
     while (drop < state.rows.length && state.rows[drop][0] < newest - window_s) drop++;
     if (drop) state.rows.splice(0, drop);
   },
-  // Redraw at once: the next camera frame may be a while off (a slow graph), and an
+  // The overlay is drawn with the next camera picture, which is due within a camera period.
+  // Only when the pictures have stopped coming (a slow graph) is it redrawn on its own: an
   // outline left from an older frame would point at where the tool was.
-  outline(m) { state.outline = m; drawPicture(pictures[0]); },
+  outline(m) { state.outline = m; redrawIfStale(); },
   rates(m) { state.rates = m; },
-  target(m) { state.target = m; drawPicture(pictures[0]); },
+  target(m) { state.target = m; redrawIfStale(); },
   detector(m) {
-    const seen = $('seen');
-    seen.textContent = m.status === 'tool' ? `sees: ${m.words}` : `${m.words}${m.reason ? ': ' + m.reason : ''}`;
+    setText($('seen'), m.status === 'tool' ? `sees: ${m.words}` : `${m.words}${m.reason ? ': ' + m.reason : ''}`);
   },
   status(m) {
     const log = m.log.filter(s => s.state !== 'ready');
@@ -194,7 +208,7 @@ function drawRates() {
   const times = window.viewerStats.frameTimes.filter(t => t > performance.now() - 2000);
   const heard = state.rates ? `; the viewer hears camera ${state.rates.camera_hz ?? 0}/s, ` +
     `segmentation ${state.rates.segmented_hz ?? 0}/s, joint states ${state.rates.joint_states_hz ?? 0}/s` : '';
-  $('rates').textContent = `camera: ${(times.length / 2).toFixed(1)} frames/s drawn${heard}`;
+  setText($('rates'), `camera: ${(times.length / 2).toFixed(1)} frames/s drawn${heard}`);
 }
 
 // --- the socket ----------------------------------------------------------------------------
