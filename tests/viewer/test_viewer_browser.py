@@ -106,13 +106,15 @@ def test_the_tool_picker_places_a_tool_and_the_caption_names_what_is_seen(page, 
 
 def test_a_command_typed_in_the_box_executes_and_done_chop_appears(page, live):
     live.place('KNIFE', FEATURES['KNIFE'])  # again, so this test stands alone
-    distinct_before = stats(page)['distinctFrames']
+    before = stats(page)
     since = time.time()
     page.fill('#command-box', 'USE KNIFE')
     page.press('#command-box', 'Enter')
     pressed = time.monotonic()
     headline = wait_for_text(page, '#status-now', 'done \u2192 CHOP', 40)
-    distinct_hz = (stats(page)['distinctFrames'] - distinct_before) / (time.monotonic() - pressed)
+    after = stats(page)
+    distinct_hz = (after['distinctFrames'] - before['distinctFrames']) / (time.monotonic() - pressed)
+    frames, paints = (after[k] - before[k] for k in ('cameraFrames', 'cameraPaints'))
     page.wait_for_timeout(1500)  # the joint plots show the arm going home, too
     SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOT), full_page=True)
@@ -126,6 +128,9 @@ def test_a_command_typed_in_the_box_executes_and_done_chop_appears(page, live):
     assert 'USE KNIFE' in title and 'trained CHOP' in title
     # While the arm moves the picture itself changes (a still scene renders the same bytes).
     assert distinct_hz >= 5.0, page.inner_text('#rates')
+    # The camera is painted once per picture, with its own frame's outline and target (the
+    # detector's targets come at 15 Hz: a paint per message would be two or three a picture).
+    assert paints <= frames + 1, (paints, frames)
 
 
 @pytest.mark.parametrize('text, fragment', [('', 'empty command'), ('FLY KITE', 'unknown words FLY, KITE')])

@@ -11,6 +11,7 @@ from icub_viewer.protocol import ClientMessageError, parse_client_message
 from icub_viewer.views import (
     PLOTTED_JOINTS,
     JointSampler,
+    PictureOverlays,
     RateGate,
     StatusLog,
     blob_outline,
@@ -113,6 +114,46 @@ def test_the_outline_is_the_largest_blob_of_the_segmented_image():
     assert points[:, 0].min() == 100 and points[:, 0].max() == 180
     assert points[:, 1].min() == 50 and points[:, 1].max() == 90
     assert blob_outline(np.zeros((240, 320, 3), np.uint8)) == []
+    dark_blue = np.zeros((240, 320, 3), np.uint8)  # any channel lit is the tool, however dark
+    cv2.rectangle(dark_blue, (20, 30), (60, 70), (0, 0, 1), -1)
+    points = np.array(blob_outline(dark_blue))
+    assert (points.min(axis=0) == (20, 30)).all() and (points.max(axis=0) == (60, 70)).all()
+
+
+OUTLINE = {'points': [[1, 2], [3, 4], [5, 6]], 'width': 320, 'height': 240}
+
+
+def test_a_picture_goes_out_with_its_own_frames_outline_and_target():
+    overlays = PictureOverlays(hold_s=0.4)
+    overlays.hold(10.0, b'picture 10', now=0.0)
+    overlays.hold(10.1, b'picture 11', now=0.1)
+    overlays.target(10.1, {'x': 5.0, 'y': 6.0, 'area_px': 40})
+    overlays.target(9.9, {'x': 1.0, 'y': 1.0, 'area_px': 1})  # a frame the page never got
+    assert overlays.wanted(10.1) and not overlays.wanted(10.05)
+    assert overlays.segmented(10.05, OUTLINE) is None  # another frame's segmentation
+    picture, overlay = overlays.segmented(10.1, OUTLINE)
+    assert picture == b'picture 11'
+    assert overlay == {'type': 'overlay', 'known': True, **OUTLINE, 'target': {'x': 5.0, 'y': 6.0, 'area_px': 40}}
+    # The older picture is dropped, not sent after its successor; nothing is left held.
+    assert overlays.segmented(10.0, OUTLINE) is None and overlays.expired(now=5.0) == []
+
+
+def test_a_frame_without_a_target_has_none_and_an_unanswered_one_says_so():
+    overlays = PictureOverlays(hold_s=0.4)
+    overlays.hold(1.0, b'a', now=0.0)
+    assert overlays.segmented(1.0, OUTLINE)[1]['target'] is None  # no tool seen in that frame
+    overlays.hold(2.0, b'b', now=1.0)
+    overlays.hold(2.1, b'c', now=1.1)
+    assert overlays.expired(now=1.3) == []  # still within hold_s
+    assert overlays.expired(now=1.45) == [(b'b', {'type': 'overlay', 'known': False})]
+    assert overlays.expired(now=1.6) == [(b'c', {'type': 'overlay', 'known': False})]
+
+
+def test_held_pictures_are_bounded():
+    overlays = PictureOverlays(hold_s=10.0, keep=3)
+    for i in range(10):
+        overlays.hold(float(i), bytes([i]), now=0.0)
+    assert [picture for picture, _ in overlays.expired(now=11.0)] == [b'\x07', b'\x08', b'\x09']
 
 
 def test_detector_words_name_colour_size_and_shape():

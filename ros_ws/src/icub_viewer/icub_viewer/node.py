@@ -34,6 +34,7 @@ from .views import (
     ARM_JOINTS,
     HEAD_JOINTS,
     JointSampler,
+    PictureOverlays,
     RateGate,
     StatusLog,
     blob_outline,
@@ -71,8 +72,9 @@ class ViewerNode(Node):
         # to see motion, and a frame skipped here is neither converted nor encoded.
         camera_rate = declare('camera_rate', 8.0, 'camera pictures (and blob outlines) per second sent '
                               'to the page at most', minimum=0.1, maximum=100.0)
-        # The outline and the target are drawn with the camera picture, so they need no more.
-        self.camera_gate, self.outline_gate, self.target_gate = (RateGate(camera_rate) for _ in range(3))
+        self.camera_gate = RateGate(camera_rate)
+        # Each picture goes out with the outline and target of its own frame (views.py).
+        self.overlays = PictureOverlays()
         # The segmentation picture is a second view of what the camera picture already shows
         # outlined: pushed a few times a second, it costs the page and this node a third as much.
         self.segmented_gate = RateGate(declare('segmented_rate', 4.0, 'segmentation pictures per second '
@@ -127,6 +129,7 @@ class ViewerNode(Node):
 
     def follow_tabs(self) -> None:
         now = time.monotonic()
+        self._release_overdue(now)  # the camera may have stopped
         if self.server.clients:
             self.no_tab_since = None
             if not self.picture_subscriptions:
@@ -153,30 +156,38 @@ class ViewerNode(Node):
     # --- pictures: heard and encoded only while a tab is open ----------------------------
     def on_camera(self, msg: Image) -> None:
         self.heard['camera_hz'] += 1
-        if self.server.clients and self.camera_gate.due(time.monotonic()):
+        now = time.monotonic()
+        if self.server.clients and self.camera_gate.due(now):
             rgb = self._rgb(msg, 'camera')
             if rgb is not None:
-                self.server.offer('camera', CAMERA + self._jpeg(rgb))
+                self.overlays.hold(stamp_seconds(msg.header.stamp), CAMERA + self._jpeg(rgb), now)
+        self._release_overdue(now)
 
     def on_segmented(self, msg: Image) -> None:
         self.heard['segmented_hz'] += 1
-        now = time.monotonic()
-        picture, outline = self.segmented_gate.due(now), self.outline_gate.due(now)
-        if self.server.clients and (picture or outline):
+        stamp = stamp_seconds(msg.header.stamp)
+        picture, overlay = self.segmented_gate.due(time.monotonic()), self.overlays.wanted(stamp)
+        if self.server.clients and (picture or overlay):
             rgb = self._rgb(msg, 'segmented')
             if rgb is None:
                 return
             if picture:
                 self.server.offer('segmented', SEGMENTED + self._jpeg(rgb))
-            if outline:
-                self.server.offer_json('outline', {'type': 'outline', 'points': blob_outline(rgb),
-                                                   'width': int(msg.width), 'height': int(msg.height)})
+            if overlay:
+                outline = {'points': blob_outline(rgb), 'width': int(msg.width), 'height': int(msg.height)}
+                self._send_picture(*self.overlays.segmented(stamp, outline))
 
     def on_target(self, msg: PointStamped) -> None:
-        if not self.target_gate.due(time.monotonic()):
-            return
-        self.server.offer_json('target', {'type': 'target', 'x': round(msg.point.x, 1),
-                                          'y': round(msg.point.y, 1), 'area_px': round(msg.point.z)})
+        self.overlays.target(stamp_seconds(msg.header.stamp), {
+            'x': round(msg.point.x, 1), 'y': round(msg.point.y, 1), 'area_px': round(msg.point.z)})
+
+    def _release_overdue(self, now: float) -> None:
+        for picture, overlay in self.overlays.expired(now):
+            self._send_picture(picture, overlay)
+
+    def _send_picture(self, picture: bytes, overlay: dict) -> None:
+        # In one hand-over, so a tab takes the two together (the overlay first).
+        self.server.offer_together(('overlay', json.dumps(overlay, separators=(',', ':'))), ('camera', picture))
 
     def _rgb(self, msg: Image, what: str):
         try:

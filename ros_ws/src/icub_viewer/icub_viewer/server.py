@@ -85,6 +85,15 @@ class ViewerServer:
     def offer_json(self, kind: str, value: dict) -> None:
         self.offer(kind, json.dumps(value, separators=(',', ':')))
 
+    def offer_together(self, *items) -> None:
+        """Hand several (kind, payload) at once: each tab takes them in one batch, text frames
+        before pictures (a picture and the overlay drawn over it)."""
+        self._call(self._offer_all, items)
+
+    def _offer_all(self, items) -> None:
+        for kind, payload in items:
+            self.hub.offer(kind, payload)
+
     def offer_row(self, row) -> None:
         self._call(self.hub.offer_row, row)
 

@@ -42,6 +42,64 @@ class RateGate:
         return True
 
 
+class PictureOverlays:
+    """Pairs each camera picture sent to the page with the detector's result for that frame.
+
+    The detector answers a camera frame with a target (when it sees a tool) and then a
+    segmentation, all stamped with the frame's stamp, some tens of milliseconds after the
+    frame. A picture is held until its segmentation comes, then released with its overlay
+    (outline and target), so the outline drawn over a picture is that picture's own: drawn
+    over the next frame, it would point beside a tool that moves or a head that turns. A
+    picture whose segmentation has not come within `hold_s` (no detector, or a slow one) goes
+    out with an overlay that says so. Stamps are the frames' header stamps, in seconds.
+    """
+
+    def __init__(self, hold_s: float = 0.4, keep: int = 8):
+        self.hold_s = hold_s
+        self.keep = keep
+        self._held: dict[float, tuple[float, object]] = {}  # stamp -> (held since, picture)
+        self._targets: dict[float, dict] = {}
+
+    def hold(self, stamp: float, picture, now: float) -> None:
+        self._held[stamp] = (now, picture)
+        self._forget(self._held)
+
+    def target(self, stamp: float, target: dict) -> None:
+        if stamp in self._held:  # a frame the page gets: only those need one
+            self._targets[stamp] = target
+            self._forget(self._targets)
+
+    def wanted(self, stamp: float) -> bool:
+        """Whether a segmentation of this stamp is needed (its picture is held)."""
+        return stamp in self._held
+
+    def segmented(self, stamp: float, outline: dict) -> tuple[object, dict] | None:
+        """(picture, overlay) for the held picture of this stamp, or None. Pictures held from
+        before it are dropped: the page has a newer one."""
+        if stamp not in self._held:
+            return None
+        _, picture = self._held.pop(stamp)
+        overlay = {'type': 'overlay', 'known': True, **outline, 'target': self._targets.pop(stamp, None)}
+        for older in [t for t in self._held if t < stamp]:
+            del self._held[older]
+        for older in [t for t in self._targets if t < stamp]:
+            del self._targets[older]
+        return picture, overlay
+
+    def expired(self, now: float) -> list[tuple[object, dict]]:
+        """The held pictures whose segmentation is overdue, oldest first, each with an overlay
+        that says no outline is known for it."""
+        late = sorted(t for t, (since, _) in self._held.items() if now - since > self.hold_s)
+        released = [(self._held.pop(t)[1], {'type': 'overlay', 'known': False}) for t in late]
+        for t in late:
+            self._targets.pop(t, None)
+        return released
+
+    def _forget(self, store: dict) -> None:
+        while len(store) > self.keep:
+            del store[min(store)]
+
+
 class JointSampler:
     """Measured and commanded angles of the plotted joints, sampled at `rate` Hz.
 

@@ -6,14 +6,13 @@ const $ = id => document.getElementById(id);
 const MEASURED = '#1f5fbf', COMMANDED = '#e07b00', EXECUTED = '#d11', TRAINED = '#000';
 
 // What the browser test reads: frames drawn, and how many of them differed from the previous.
-window.viewerStats = { cameraFrames: 0, distinctFrames: 0, frameTimes: [], messages: 0 };
+window.viewerStats = { cameraFrames: 0, distinctFrames: 0, cameraPaints: 0, frameTimes: [], messages: 0 };
 
 const state = {
   socket: null,
   hello: null,
   rows: [],           // [t, 9 measured, 9 commanded]
-  outline: null,      // {points, width, height}
-  target: null,
+  overlay: null,      // the next camera picture's: {known, points, width, height, target}
   jointCanvases: [],
   trajectoryCanvases: [],
   lastChecksum: -1,
@@ -22,8 +21,8 @@ const state = {
 // --- pictures: decode only the newest; a frame that arrives while one decodes replaces
 // the waiting one, so a slow tab skips frames instead of falling behind.
 const pictures = {
-  0: { canvas: $('camera'), pending: null, busy: false, bitmap: null, overlay: true },
-  1: { canvas: $('segmented'), pending: null, busy: false, bitmap: null, overlay: false },
+  0: { canvas: $('camera'), pending: null, busy: false, bitmap: null, camera: true },
+  1: { canvas: $('segmented'), pending: null, busy: false, bitmap: null, camera: false },
 };
 
 function checksum(bytes) {
@@ -43,20 +42,23 @@ function onPicture(buffer) {
     state.lastChecksum = sum;
   }
   picture.pending = new Blob([jpeg], { type: 'image/jpeg' });
+  // The node sends each picture right after its own frame's overlay: keep the two together.
+  picture.pendingOverlay = picture.camera ? state.overlay : null;
   if (!picture.busy) decodeNext(picture);
 }
 
 function decodeNext(picture) {
   const blob = picture.pending;
   if (!blob) { picture.busy = false; return; }
-  const changed = picture.pendingChanged;
+  const changed = picture.pendingChanged, overlay = picture.pendingOverlay;
   picture.pending = null;
   picture.busy = true;
   createImageBitmap(blob).then(bitmap => {
     if (picture.bitmap) picture.bitmap.close();
     picture.bitmap = bitmap;
+    picture.shownOverlay = overlay;
     drawPicture(picture);
-    if (picture.overlay) {
+    if (picture.camera) {
       const stats = window.viewerStats;
       stats.cameraFrames += 1;
       if (changed) stats.distinctFrames += 1;
@@ -68,16 +70,9 @@ function decodeNext(picture) {
 
 // Every change on the page costs the browser a frame (style, paint, composite), which on a
 // 2-core machine is taken from the graph (docs/viewer.md). So a text is set only when it
-// differs, and the camera is painted once per picture, its overlay with it.
+// differs, and the camera is painted once per picture, with its own frame's overlay.
 function setText(element, text) {
   if (element.textContent !== text) element.textContent = text;
-}
-
-const STALE_OVERLAY_MS = 300;  // no camera picture for this long: draw a new overlay alone
-
-function redrawIfStale() {
-  const picture = pictures[0];
-  if (performance.now() - (picture.paintedAt ?? -Infinity) > STALE_OVERLAY_MS) drawPicture(picture);
 }
 
 // A picture is drawn at most once per animation frame.
@@ -90,21 +85,21 @@ function drawPicture(picture) {
 function paintPicture(picture) {
   const canvas = picture.canvas, ctx = canvas.getContext('2d');
   if (!picture.bitmap) return;
-  picture.paintedAt = performance.now();
+  if (picture.camera) window.viewerStats.cameraPaints += 1;
   ctx.drawImage(picture.bitmap, 0, 0, canvas.width, canvas.height);
-  if (!picture.overlay) return;
-  const outline = state.outline;
-  if (outline && outline.points.length > 2) {
-    const sx = canvas.width / outline.width, sy = canvas.height / outline.height;
+  const overlay = picture.shownOverlay;
+  if (!overlay || !overlay.known) return;  // the detector has not answered for this frame
+  if (overlay.points.length > 2) {
+    const sx = canvas.width / overlay.width, sy = canvas.height / overlay.height;
     ctx.strokeStyle = '#0f0';
     ctx.lineWidth = 1.5;
     ctx.beginPath();
-    outline.points.forEach(([x, y], i) => i ? ctx.lineTo(x * sx, y * sy) : ctx.moveTo(x * sx, y * sy));
+    overlay.points.forEach(([x, y], i) => i ? ctx.lineTo(x * sx, y * sy) : ctx.moveTo(x * sx, y * sy));
     ctx.closePath();
     ctx.stroke();
   }
-  if (state.target) {
-    const { x, y } = state.target;
+  if (overlay.target) {
+    const { x, y } = overlay.target;
     ctx.strokeStyle = '#ff0';
     ctx.beginPath();
     ctx.moveTo(x - 6, y); ctx.lineTo(x + 6, y); ctx.moveTo(x, y - 6); ctx.lineTo(x, y + 6);
@@ -149,12 +144,8 @@ const handlers = {
     while (drop < state.rows.length && state.rows[drop][0] < newest - window_s) drop++;
     if (drop) state.rows.splice(0, drop);
   },
-  // The overlay is drawn with the next camera picture, which is due within a camera period.
-  // Only when the pictures have stopped coming (a slow graph) is it redrawn on its own: an
-  // outline left from an older frame would point at where the tool was.
-  outline(m) { state.outline = m; redrawIfStale(); },
+  overlay(m) { state.overlay = m; },  // drawn with the picture that follows it
   rates(m) { state.rates = m; },
-  target(m) { state.target = m; redrawIfStale(); },
   detector(m) {
     setText($('seen'), m.status === 'tool' ? `sees: ${m.words}` : `${m.words}${m.reason ? ': ' + m.reason : ''}`);
   },
