@@ -170,6 +170,14 @@ def cpu_seconds(pids) -> float:
     return total
 
 
+def machine_ticks() -> tuple[int, int]:
+    """(stolen, all) CPU ticks of the whole machine so far, from /proc/stat. Stolen time is
+    what the hypervisor gave to other guests: a phase that lost much of it measured a busy
+    host, not the viewer."""
+    fields = [int(v) for v in Path('/proc/stat').read_text().split('\n', 1)[0].split()[1:]]
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
 def graph_nodes(log_dir: Path) -> dict[str, int]:
     """The graph's node PIDs, from run_graph's log in `log_dir` (the last start of each)."""
     try:
@@ -340,8 +348,11 @@ def main(argv=None) -> int:
                         before = (cpu_seconds(pids), cpu_seconds(browser_pids), time.monotonic())
                         nodes_before = {name: cpu_seconds([pid]) for name, pid in nodes.items()}
                         frames = viewer.frames() if viewer else 0
+                        ticks = machine_ticks()
                         phase = measure_phase(client, args.command, args.repeats)
                         spent = time.monotonic() - before[2]
+                        stolen, total = (b - a for a, b in zip(ticks, machine_ticks()))
+                        phase['steal_percent'] = 100.0 * stolen / total if total else 0.0
                         for name, pid in nodes.items():
                             node_cpu[condition][name].append((cpu_seconds([pid]) - nodes_before[name]) / spent * 100)
                         if pids:
@@ -377,6 +388,9 @@ def main(argv=None) -> int:
             'viewer_off': off, 'viewer_on': on,
             'joint_state_hz_by_round': {condition: [round(v, 2) for v in rates]
                                         for condition, rates in by_round.items()},
+            # The share of the machine's CPU time the hypervisor took in each phase.
+            'steal_percent_by_round': {condition: [round(p['steal_percent'], 2) for p in phases[condition]]
+                                       for condition in phases},
             'on_over_off': {
                 'joint_state_hz': ratio('joint_state_hz'),
                 'command_to_first_setpoint_ms_median': ratio('command_to_first_setpoint_ms', 'median'),
