@@ -187,7 +187,7 @@ class ViewerNode(Node):
 
     def _send_picture(self, picture: bytes, overlay: dict) -> None:
         # In one hand-over, so a tab takes the two together (the overlay first).
-        self.server.offer_together(('overlay', json.dumps(overlay, separators=(',', ':'))), ('camera', picture))
+        self.server.offer_together(('overlay', overlay), ('camera', picture))
 
     def _rgb(self, msg: Image, what: str):
         try:

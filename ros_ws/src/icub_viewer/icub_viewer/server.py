@@ -45,6 +45,11 @@ class RequestBudget:
         return True
 
 
+def json_text(value: dict) -> str:
+    """A JSON text frame, compact."""
+    return json.dumps(value, separators=(',', ':'))
+
+
 class ViewerServer:
     def __init__(self, host: str, port: int, tools, on_request: Callable[[Request], None],
                  window_rows: int, hello: dict, log: Callable[[str], None] = print,
@@ -83,16 +88,12 @@ class ViewerServer:
         self._call(self.hub.offer, kind, payload)
 
     def offer_json(self, kind: str, value: dict) -> None:
-        self.offer(kind, json.dumps(value, separators=(',', ':')))
+        self.offer(kind, json_text(value))
 
     def offer_together(self, *items) -> None:
-        """Hand several (kind, payload) at once: each tab takes them in one batch, text frames
-        before pictures (a picture and the overlay drawn over it)."""
-        self._call(self._offer_all, items)
-
-    def _offer_all(self, items) -> None:
-        for kind, payload in items:
-            self.hub.offer(kind, payload)
+        """Hand several (kind, payload) at once, a dict payload as JSON: each tab takes them in
+        one batch, text frames before pictures (a picture and the overlay drawn over it)."""
+        self._call(self._offer_all, [(kind, json_text(p) if isinstance(p, dict) else p) for kind, p in items])
 
     def offer_row(self, row) -> None:
         self._call(self.hub.offer_row, row)
@@ -110,6 +111,10 @@ class ViewerServer:
                 pass
 
     # --- the server's own thread ---------------------------------------------------------
+    def _offer_all(self, items) -> None:
+        for kind, payload in items:
+            self.hub.offer(kind, payload)
+
     def _run(self) -> None:
         self.loop = asyncio.new_event_loop()
         asyncio.set_event_loop(self.loop)
@@ -197,7 +202,7 @@ class ViewerServer:
                 replies, latest, rows = await box.take()
                 messages = list(replies)
                 if rows:
-                    messages.append(json.dumps({'type': 'joints', 'rows': rows}, separators=(',', ':')))
+                    messages.append(json_text({'type': 'joints', 'rows': rows}))
                 # Words before pictures: a status is small and what the user waits for.
                 messages += sorted(latest.values(), key=lambda m: isinstance(m, bytes))
                 for message in messages:
