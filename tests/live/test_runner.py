@@ -58,6 +58,15 @@ def test_stale_inputs_are_not_used(runner):
     assert 'no joint states' in runner.on_command(2.6, 'USE KNIFE')[0].fields['reason']
 
 
+def test_the_first_set_point_goes_out_before_anything_else(runner):
+    # The arm waits for nothing: the grasp and the statuses each cost a publish (runner.py).
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    effects = runner.on_command(0.1, 'USE KNIFE')
+    assert isinstance(effects[0], Setpoint), [type(e).__name__ for e in effects]
+    assert Grasp('precision') in effects[1:] and statuses(effects, 'accepted')
+
+
 def test_a_command_runs_its_steps_and_finishes_with_the_nearest_action(runner):
     runner.on_features(0.0, DATASET['features']['KNIFE'])
     hear_robot(runner, 0.0)

@@ -308,10 +308,12 @@ class CommandRunner:
         accepted = Status('accepted', self.execution.text, {
             'words': command.text, 'grip': self.execution.grip, 'steps': self.execution.steps,
             'features': [int(v) for v in features]})  # the tool's code it latched, for the record
-        # The first set-point goes out now, not a period later, and before the statuses: the
-        # accepted status (JSON, a log line) took 1-2 ms to publish, which the arm need not wait for.
+        # The first set-point goes out now, not a period later, and first of all: the accepted
+        # status (JSON, a log line) took 1-2 ms to publish, and the grasp a publish to the bridge
+        # (0.2-1 ms on two cores, more with more readers), none of which the arm need wait for. The
+        # grasp follows within a millisecond, well inside the bridge's control period (10 ms).
         setpoint, executing = self._step(now, joints)
-        return [Grasp(self.execution.grip), setpoint, accepted, executing]
+        return [setpoint, Grasp(self.execution.grip), accepted, executing]
 
     def _serve_pending(self, now: float) -> list:
         since, text = self.pending

@@ -108,9 +108,13 @@ class BenchClient(Node):
         if final is None or final['state'] != 'done':
             return None
         first = min((t for t in list(self.setpoint_times) if t >= sent), default=None)
-        steps = [s['joint_state_to_setpoint_ms'] for s in list(self.statuses)
+        steps = [s for s in list(self.statuses)
                  if s['command'] == text and s['stamp'] >= since and s['state'] == 'executing']
-        return {'first_setpoint_ms': (first - sent) * 1e3, 'loop_ms': steps}
+        # The network's own share of it (its callback -> the set-point out); the rest is the
+        # way there: this process's publish, DDS, the network's executor waking.
+        in_node = next((s['command_to_setpoint_ms'] for s in steps if 'command_to_setpoint_ms' in s), None)
+        return {'first_setpoint_ms': (first - sent) * 1e3, 'in_node_ms': in_node,
+                'loop_ms': [s['joint_state_to_setpoint_ms'] for s in steps]}
 
     def close(self):
         self.executor_.shutdown()
@@ -259,7 +263,7 @@ def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
     """Commands back to back; the joint-state rate over the same time. A command that is
     not done (grounding_net aborts one when joint states stop for a second) is counted."""
     start = time.time()
-    first_ms, loop_ms, not_done = [], [], 0
+    first_ms, in_node_ms, loop_ms, not_done = [], [], [], 0
     for _ in range(repeats):
         result = client.command(text)
         if result is None:
@@ -267,6 +271,8 @@ def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
             time.sleep(1.0)
             continue
         first_ms.append(result['first_setpoint_ms'])
+        if result['in_node_ms'] is not None:
+            in_node_ms.append(result['in_node_ms'])
         loop_ms += result['loop_ms']
         time.sleep(1.0)  # the arm goes home between commands
     end = time.time()
@@ -274,7 +280,8 @@ def measure_phase(client: BenchClient, text: str, repeats: int) -> dict:
     gaps_ms = np.diff(heard) * 1e3
     return {'start': start, 'end': end,
             'joint_state_hz': len(heard) / (end - start), 'joint_state_gap_p95_ms': float(np.percentile(gaps_ms, 95)),
-            'first_setpoint_ms': first_ms, 'loop_ms': loop_ms, 'not_done': not_done, 'seconds': end - start}
+            'first_setpoint_ms': first_ms, 'in_node_ms': in_node_ms, 'loop_ms': loop_ms, 'not_done': not_done,
+            'seconds': end - start}
 
 
 def condition_figures(phases: list[dict]) -> dict:
@@ -285,6 +292,9 @@ def condition_figures(phases: list[dict]) -> dict:
                                                  / seconds, 2),
         'joint_state_gap_p95_ms': round(float(np.median([p['joint_state_gap_p95_ms'] for p in phases])), 2),
         'command_to_first_setpoint_ms': summary([v for p in phases for v in p['first_setpoint_ms']]),
+        # Its part inside the network node (callback -> set-point published); the rest is transport
+        # and wake-up.
+        'command_in_network_node_ms': summary([v for p in phases for v in p['in_node_ms']]),
         'joint_state_to_setpoint_ms': summary([v for p in phases for v in p['loop_ms']]),
         'commands_not_done': sum(p['not_done'] for p in phases),
     }

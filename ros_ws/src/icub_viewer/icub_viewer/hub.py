@@ -1,11 +1,11 @@
 """Per-tab mailboxes that hold only the latest message of each kind.
 
-The node offers each camera frame it sends (at most camera_rate a second), outline, status
-and joint row once; each tab's mailbox keeps the newest of each kind until that tab's sender
-takes it. A tab that reads slowly (or not at all) therefore loses frames, it never builds a
-queue, and offering never waits on any tab. Joint rows are the exception that is kept in
-order, bounded by the plot window, since a plot needs every row it shows. Used from the
-server's event loop thread only.
+The node offers each camera frame it sends (at most camera_rate a second), outline and
+status once, and the joint rows in batches; each tab's mailbox keeps the newest of each kind
+until that tab's sender takes it. A tab that reads slowly (or not at all) therefore loses
+frames, it never builds a queue, and offering never waits on any tab. Joint rows are the
+exception that is kept in order, bounded by the plot window, since a plot needs every row it
+shows. Used from the server's event loop thread only.
 """
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ class Hub:
         for box in self.boxes:
             box.put(kind, payload)
 
-    def offer_row(self, row) -> None:
-        self.window.append(row)
+    def offer_rows(self, rows) -> None:
+        self.window.extend(rows)
         for box in self.boxes:
-            box.put_rows((row,))
+            box.put_rows(rows)

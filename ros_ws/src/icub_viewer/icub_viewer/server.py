@@ -1,7 +1,8 @@
 """The page's web server: aiohttp in its own thread and event loop, beside the ROS executor.
 
-The node calls offer()/offer_row() from its callbacks; they only schedule a hand-over to the
-loop (call_soon_threadsafe), so no tab, slow or gone, can hold up a ROS callback. Each tab
+The node calls offer()/offer_row() from its callbacks; offer only schedules a hand-over to the
+loop (call_soon_threadsafe), so no tab, slow or gone, can hold up a ROS callback, and
+offer_row only appends to a queue that the loop hands over every ROWS_PERIOD_S. Each tab
 has one sender task that takes its mailbox (hub.py) and writes it out; a tab whose socket
 accepts nothing for `send_timeout` seconds is closed. Requests from a tab (protocol.py) are
 answered in order with a reply that says what was published or why nothing was.
@@ -12,6 +13,7 @@ import asyncio
 import json
 import threading
 import time
+from collections import deque
 from pathlib import Path
 from typing import Callable
 from urllib.parse import urlsplit
@@ -22,6 +24,9 @@ from .hub import Hub
 from .protocol import ClientMessageError, Request, parse_client_message
 
 STATIC_DIR = Path(__file__).resolve().parent / 'static'
+# Joint rows go to the tabs in batches this often, the rate the page redraws its plots: one
+# message and one wake-up of the loop and of each tab per batch, not per row (20 a second).
+ROWS_PERIOD_S = 0.2
 
 
 class ServerStartError(RuntimeError):
@@ -61,6 +66,7 @@ class ViewerServer:
         self.send_timeout = send_timeout
         self.requests_per_s = requests_per_s
         self.hub = Hub(window_rows)
+        self._rows = deque(maxlen=window_rows)  # offered, not yet handed over (deque: thread-safe)
         self.hub.offer('hello', json.dumps({'type': 'hello', **hello}))
         self.url = ''
         self.loop: asyncio.AbstractEventLoop | None = None
@@ -96,7 +102,8 @@ class ViewerServer:
         self._call(self._offer_all, [(kind, json_text(p) if isinstance(p, dict) else p) for kind, p in items])
 
     def offer_row(self, row) -> None:
-        self._call(self.hub.offer_row, row)
+        """Queue a joint row; the loop hands the queue to every tab every ROWS_PERIOD_S."""
+        self._rows.append(row)
 
     def stop(self) -> None:
         if self.loop is not None and self._thread.is_alive():
@@ -115,6 +122,17 @@ class ViewerServer:
         for kind, payload in items:
             self.hub.offer(kind, payload)
 
+    def _hand_over_rows(self) -> None:
+        rows = []
+        while self._rows:
+            rows.append(self._rows.popleft())
+        if rows:
+            self.hub.offer_rows(rows)
+
+    def _rows_every_period(self) -> None:
+        self._hand_over_rows()
+        self.loop.call_later(ROWS_PERIOD_S, self._rows_every_period)
+
     def _run(self) -> None:
         self.loop = asyncio.new_event_loop()
         asyncio.set_event_loop(self.loop)
@@ -126,6 +144,7 @@ class ViewerServer:
             self.loop.close()
             return
         self._started.set()
+        self.loop.call_soon(self._rows_every_period)
         try:
             self.loop.run_forever()
         finally:
@@ -170,6 +189,7 @@ class ViewerServer:
         ws = web.WebSocketResponse(heartbeat=15.0, max_msg_size=64 * 1024, compress=False)
         await ws.prepare(request)
         self._sockets.add(ws)
+        self._hand_over_rows()  # a new tab's plot starts from the newest row
         box = self.hub.join()
         sender = asyncio.create_task(self._send(ws, box, request.transport))
         budget = RequestBudget(self.requests_per_s)
