@@ -62,22 +62,25 @@ def _context_invalid(err: Exception) -> bool:
     return 'context is not valid' in str(err) or not rclpy.ok()
 
 
-def executor_kind(default: str = 'events') -> str:
-    """Which executor the node spins in: ICUB_ROS_EXECUTOR when set, else `default`.
+def executor_kind(default: str = 'single') -> str:
+    """Which executor the node spins in: ICUB_ROS_EXECUTOR when set, else the node's default
+    ('single' for the graph's nodes; the viewer asks for 'events', docs/viewer.md).
 
-    'events' is rclpy's EventsExecutor (rclpy.experimental, a C++ event queue), the default of
-    every node: the SingleThreadedExecutor ('single') rebuilds its wait set in Python for every
-    callback, and on this project's 2-core machine the CPU that costs is the control loop's.
-    Measured (docs/architecture.md): the graph's four nodes took 90% of a core in 'single' and
-    59% in 'events', and the network's part of command -> first set-point fell from 1.4 to
-    0.9 ms. 'single' stays one variable away, for comparison and as a fallback."""
+    'single' is rclpy's SingleThreadedExecutor. 'events' is rclpy's EventsExecutor
+    (rclpy.experimental, C++): measured on the idle graph (docs/architecture.md), it cut the
+    five processes from 138% to 98% of a core, the network node from 18% to 6%, since the
+    SingleThreadedExecutor rebuilds its wait set in Python for every callback. It is not the
+    default: with it, the recording round-trip tests (a fresh detector and tracker fed by the
+    replay) failed in one of two CI runs. A likely cause, since fixed in those tests (their
+    readers were not matched before the replay), is in docs/architecture.md; it has not been
+    tried again."""
     kind = os.environ.get(EXECUTOR_VARIABLE) or default
     if kind not in EXECUTORS:
         raise StartupError(f'{EXECUTOR_VARIABLE}={kind!r}: use one of {", ".join(EXECUTORS)}')
     return kind
 
 
-def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'events') -> None:
+def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'single') -> None:
     executor = EXECUTORS[kind]()
     executor.add_node(node)
     try:
@@ -88,7 +91,7 @@ def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'events') -> N
         executor.shutdown(timeout_sec=0)
 
 
-def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 'events') -> int:
+def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 'single') -> int:
     """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status.
     `executor` is the node's default kind (executor_kind)."""
     stop = StopRequest()
@@ -122,7 +125,7 @@ def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 
     return 0
 
 
-def main_for(node_factory: Callable[[], Node], name: str, executor: str = 'events') -> Callable[..., None]:
+def main_for(node_factory: Callable[[], Node], name: str, executor: str = 'single') -> Callable[..., None]:
     """A console-script entry point for `node_factory`, spun in `executor` unless
     ICUB_ROS_EXECUTOR names another."""
     def main(args=None):

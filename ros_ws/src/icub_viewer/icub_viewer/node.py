@@ -252,7 +252,7 @@ def start_viewer() -> ViewerNode:
         raise StartupError(str(err)) from None
 
 
-# In the EventsExecutor, every node's default (icub_ros.node_main): it serves the viewer's ~150
-# callbacks a second for a third of the CPU the SingleThreadedExecutor took (5.5% against
-# 15.3% of a core with a tab open, docs/viewer.md).
-main = main_for(start_viewer, 'icub_viewer')
+# The EventsExecutor (C++) serves the viewer's ~150 callbacks a second for a third of the
+# CPU the SingleThreadedExecutor took (5.5% against 15.3% of a core with a tab open,
+# docs/viewer.md); every core it leaves is the graph's.
+main = main_for(start_viewer, 'icub_viewer', executor='events')
