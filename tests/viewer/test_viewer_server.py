@@ -10,7 +10,7 @@ import time
 import aiohttp
 import pytest
 
-from icub_viewer.server import STATIC_DIR, ServerStartError, ViewerServer
+from icub_viewer.server import ROWS_PERIOD_S, STATIC_DIR, ServerStartError, ViewerServer
 
 TOOLS = ('KNIFE', 'HAMMER')
 FRAME = b'\x00' + bytes(100_000)  # a camera frame the size of a big JPEG
@@ -98,21 +98,24 @@ def test_two_tabs_both_get_frames_and_each_its_own_replies(server):
 
 
 def test_joint_rows_reach_a_tab_in_order_and_in_a_few_batches(server):
-    # 40 rows at 100 a second: one message per ROWS_PERIOD_S, not one per row, none lost.
+    # 40 rows at about 100 a second: one message per ROWS_PERIOD_S, not one per row, none lost.
     async def scenario():
         async with aiohttp.ClientSession() as session:
             ws = await session.ws_connect(ws_url(server))
             await receive_until(ws, lambda m: isinstance(m, dict) and m['type'] == 'hello')
+            start = time.monotonic()
             for t in range(40):
                 server.offer_row([t])
                 await asyncio.sleep(0.01)
             seen = await receive_until(ws, lambda m: isinstance(m, dict) and m['type'] == 'joints'
                                        and m['rows'][-1] == [39])
+            elapsed = time.monotonic() - start
             await ws.close()
-            return [m['rows'] for m in seen if isinstance(m, dict) and m['type'] == 'joints']
-    batches = asyncio.run(scenario())
+            return [m['rows'] for m in seen if isinstance(m, dict) and m['type'] == 'joints'], elapsed
+    batches, elapsed = asyncio.run(scenario())
     assert [row for batch in batches for row in batch] == [[t] for t in range(40)]
-    assert len(batches) <= 4, [len(b) for b in batches]  # about 0.45 s of rows, a batch each 0.2 s
+    # A batch per period while the rows came (about 0.45 s: 3 or 4), however slow the machine.
+    assert len(batches) <= elapsed / ROWS_PERIOD_S + 2 < 40, ([len(b) for b in batches], elapsed)
 
 
 def test_malformed_messages_get_a_reason_and_publish_nothing(server):
