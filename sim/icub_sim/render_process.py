@@ -135,6 +135,10 @@ def serve(connection, settings: RenderSettings) -> None:
     # whole process group must not kill it under the parent's feet.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    if os.sched_getscheduler(0) in (os.SCHED_FIFO, os.SCHED_RR):
+        # Spawned by a bridge on real-time priority (icub_ros.realtime): frames are not the
+        # control path, so the worker goes back to ordinary scheduling before its niceness.
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
     if settings.niceness:
         os.nice(settings.niceness)
     from .egl import RendererUnavailable

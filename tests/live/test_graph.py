@@ -1,7 +1,9 @@
 """System tests of the live graph: the paper's behaviours executed on the simulated robot."""
+import os
+
 import pytest
 from livegraph import LiveGraph, default_checkpoint
-from rosgraph import ROOT
+from rosgraph import ROOT, child_pids, realtime_permitted, thread_policies
 
 from grounding_lab import checkpoint as checkpoint_io
 from grounding_lab.data import load_dataset
@@ -107,3 +109,23 @@ def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, wo
     done = expect_done(live.say(text))
     follows = lambda dtw: 'seen object' if dtw[seen_action] < dtw[word_action] else 'words'
     assert follows(done['dtw']) == follows(offline['dtw']), (done['dtw'], offline['dtw'])
+
+
+def test_the_control_path_runs_at_real_time_priority_and_nothing_else_does(live):
+    """The bridge and the network in SCHED_FIFO where the machine permits it (icub_ros.realtime),
+    each saying so in its log; the detector, the tracker and the bridge's render workers not."""
+    from icub_ros.realtime import DEFAULT_PRIORITY
+    permitted = realtime_permitted()
+    for process in live.processes:
+        policies = set(thread_policies(process.pid).values())
+        if process.name in ('icub_bridge', 'grounding_net') and permitted:
+            assert policies == {(os.SCHED_FIFO, DEFAULT_PRIORITY)}, (process.name, policies)
+            assert f'real-time priority {DEFAULT_PRIORITY} (SCHED_FIFO)' in process.log()
+        else:
+            assert policies == {(os.SCHED_OTHER, 0)}, (process.name, policies)
+    bridge = next(p for p in live.processes if p.name == 'icub_bridge')
+    workers = child_pids(bridge.pid)
+    assert workers, 'the bridge has no render worker'
+    for worker in workers:  # (Mesa's own threads there run SCHED_BATCH)
+        policies = {policy for policy, _ in thread_policies(worker).values()}
+        assert not policies & {os.SCHED_FIFO, os.SCHED_RR}, (worker, policies)

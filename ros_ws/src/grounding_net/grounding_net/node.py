@@ -170,4 +170,4 @@ class GroundingNode(Node):
                 f' -> {fields["nearest_action"]}' if 'nearest_action' in fields else ''))
 
 
-main = main_for(GroundingNode, 'grounding_net')
+main = main_for(GroundingNode, 'grounding_net', realtime_path=True)

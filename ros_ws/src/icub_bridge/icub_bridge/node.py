@@ -175,4 +175,4 @@ class ICubBridge(Node):
         return super().destroy_node()
 
 
-main = main_for(ICubBridge, 'icub_bridge')
+main = main_for(ICubBridge, 'icub_bridge', realtime_path=True)

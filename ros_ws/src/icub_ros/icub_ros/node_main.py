@@ -29,6 +29,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from . import realtime
+
 SPIN_SLICE_S = 0.1  # a stop signal is acted on within this
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 EXECUTOR_VARIABLE = 'ICUB_ROS_EXECUTOR'
@@ -91,9 +93,11 @@ def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'single') -> N
         executor.shutdown(timeout_sec=0)
 
 
-def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 'single') -> int:
+def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 'single',
+        realtime_path: bool = False) -> int:
     """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status.
-    `executor` is the node's default kind (executor_kind)."""
+    `executor` is the node's default kind (executor_kind). A node on the control path
+    (`realtime_path`) takes real-time priority once built, where permitted (icub_ros.realtime)."""
     stop = StopRequest()
     stop.install()  # before the node is built: a Ctrl-C during a slow start is a clean stop too
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -101,10 +105,15 @@ def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 
     try:
         try:
             kind = executor_kind(executor)
+            priority = realtime.wanted_priority() if realtime_path else 0
             node = node_factory()
-        except (StartupError, ParameterException) as err:
+        except (StartupError, ParameterException, realtime.PriorityError) as err:
             rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
             return 2
+        if realtime_path:
+            # After the build: DDS's threads exist by now, and the render workers the bridge
+            # spawned keep their ordinary class.
+            node.get_logger().info(realtime.enter_realtime(priority))
         if not stop:
             spin_until_stopped(node, stop, kind)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -125,9 +134,10 @@ def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 
     return 0
 
 
-def main_for(node_factory: Callable[[], Node], name: str, executor: str = 'single') -> Callable[..., None]:
+def main_for(node_factory: Callable[[], Node], name: str, executor: str = 'single',
+             realtime_path: bool = False) -> Callable[..., None]:
     """A console-script entry point for `node_factory`, spun in `executor` unless
-    ICUB_ROS_EXECUTOR names another."""
+    ICUB_ROS_EXECUTOR names another; `realtime_path`: see run()."""
     def main(args=None):
-        sys.exit(run(node_factory, name, args, executor))
+        sys.exit(run(node_factory, name, args, executor, realtime_path))
     return main

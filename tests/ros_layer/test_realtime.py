@@ -1,0 +1,66 @@
+"""Real-time priority for the control path (icub_ros.realtime), without a ROS graph."""
+import os
+import subprocess
+import sys
+
+import pytest
+from rosgraph import realtime_permitted
+
+from icub_ros.realtime import DEFAULT_PRIORITY, PRIORITY_VARIABLE, PriorityError, wanted_priority
+
+# A child process with one extra thread before and one after; it prints the message, then the
+# policy and priority of every thread it has.
+CHILD = """
+import os, sys, threading, time
+from icub_ros.realtime import enter_realtime
+from pathlib import Path
+done = threading.Event()
+threading.Thread(target=done.wait, daemon=True).start()
+message = enter_realtime(int(sys.argv[1]))
+threading.Thread(target=done.wait, daemon=True).start()  # made after: inherits the class
+time.sleep(0.1)
+print(message)
+for task in sorted(Path('/proc/self/task').iterdir()):
+    tid = int(task.name)
+    print(os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
+done.set()
+"""
+
+
+def run_child(priority: int) -> tuple[str, list[tuple[int, int]]]:
+    out = subprocess.run([sys.executable, '-c', CHILD, str(priority)], capture_output=True, text=True,
+                         check=True, timeout=30).stdout.splitlines()
+    return out[0], [tuple(map(int, line.split())) for line in out[1:]]
+
+
+def test_the_priority_is_the_default_unless_the_variable_names_one(monkeypatch):
+    monkeypatch.delenv(PRIORITY_VARIABLE, raising=False)
+    assert wanted_priority() == DEFAULT_PRIORITY
+    monkeypatch.setenv(PRIORITY_VARIABLE, '0')
+    assert wanted_priority() == 0
+    monkeypatch.setenv(PRIORITY_VARIABLE, ' 60 ')
+    assert wanted_priority() == 60
+
+
+@pytest.mark.parametrize('text', ['high', '-1', '99', '2.5'])
+def test_a_bad_priority_is_one_clear_error(monkeypatch, text):
+    monkeypatch.setenv(PRIORITY_VARIABLE, text)
+    with pytest.raises(PriorityError, match=rf"ICUB_ROS_REALTIME_PRIORITY='{text}': use 0 .* from 1 to 98"):
+        wanted_priority()
+
+
+def test_every_thread_takes_the_priority_and_a_later_one_inherits_it_or_none_does():
+    message, threads = run_child(DEFAULT_PRIORITY)
+    assert len(threads) == 3, threads
+    if realtime_permitted():
+        assert message == f'real-time priority {DEFAULT_PRIORITY} (SCHED_FIFO) for its 2 threads'
+        assert threads == [(os.SCHED_FIFO, DEFAULT_PRIORITY)] * 3
+    else:  # all or nothing, and said
+        assert message.startswith(f'normal priority: real-time priority {DEFAULT_PRIORITY} not permitted'), message
+        assert threads == [(os.SCHED_OTHER, 0)] * 3
+
+
+def test_priority_zero_leaves_the_process_as_it_was():
+    message, threads = run_child(0)
+    assert message == 'normal priority (ICUB_ROS_REALTIME_PRIORITY=0)'
+    assert threads == [(os.SCHED_OTHER, 0)] * 3
