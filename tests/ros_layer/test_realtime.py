@@ -4,7 +4,7 @@ import subprocess
 import sys
 
 import pytest
-from rosgraph import realtime_permitted
+from rosgraph import VENV_BIN, realtime_permitted
 
 from icub_ros.realtime import DEFAULT_PRIORITY, PRIORITY_VARIABLE, PriorityError, wanted_priority
 
@@ -64,3 +64,11 @@ def test_priority_zero_leaves_the_process_as_it_was():
     message, threads = run_child(0)
     assert message == 'normal priority (ICUB_ROS_REALTIME_PRIORITY=0)'
     assert threads == [(os.SCHED_OTHER, 0)] * 3
+
+
+def test_a_node_on_the_control_path_with_a_bad_priority_stops_with_one_line(ros_env):
+    env = {**ros_env, PRIORITY_VARIABLE: 'high'}
+    done = subprocess.run([str(VENV_BIN / 'grounding_net')], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    lines = (done.stdout + done.stderr).strip().splitlines()
+    assert len(lines) == 1 and "cannot start: ICUB_ROS_REALTIME_PRIORITY='high'" in lines[0], lines
