@@ -1,10 +1,12 @@
 """Real-time priority for the control path (icub_ros.realtime), without a ROS graph."""
 import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
-from rosgraph import VENV_BIN, realtime_permitted
+from rosgraph import ROOT, VENV_BIN, realtime_permitted
 
 from icub_ros.realtime import DEFAULT_PRIORITY, PRIORITY_VARIABLE, PriorityError, wanted_priority
 
@@ -27,9 +29,19 @@ done.set()
 """
 
 
-def run_child(priority: int) -> tuple[str, list[tuple[int, int]]]:
-    out = subprocess.run([sys.executable, '-c', CHILD, str(priority)], capture_output=True, text=True,
-                         check=True, timeout=30).stdout.splitlines()
+# An ordinary user (nobody, no capabilities), as a user who has not been granted real-time
+# priority runs the graph; the system's Python in isolated mode, since the venv is root's.
+AS_NOBODY = ['setpriv', '--reuid=65534', '--regid=65534', '--clear-groups', '--inh-caps=-all']
+SYSTEM_PYTHON = Path('/usr/bin/python3')
+
+
+def run_child(priority: int, as_nobody: bool = False) -> tuple[str, list[tuple[int, int]]]:
+    if as_nobody:
+        code = f'import sys; sys.path.insert(0, {str(ROOT / "ros_ws/src/icub_ros")!r})\n' + CHILD
+        command = [*AS_NOBODY, str(SYSTEM_PYTHON), '-I', '-c', code, str(priority)]
+    else:
+        command = [sys.executable, '-c', CHILD, str(priority)]
+    out = subprocess.run(command, capture_output=True, text=True, check=True, timeout=30).stdout.splitlines()
     return out[0], [tuple(map(int, line.split())) for line in out[1:]]
 
 
@@ -58,6 +70,15 @@ def test_every_thread_takes_the_priority_and_a_later_one_inherits_it_or_none_doe
     else:  # all or nothing, and said
         assert message.startswith(f'normal priority: real-time priority {DEFAULT_PRIORITY} not permitted'), message
         assert threads == [(os.SCHED_OTHER, 0)] * 3
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which('setpriv') or not SYSTEM_PYTHON.exists(),
+                    reason='needs root (to become nobody), setpriv and /usr/bin/python3')
+def test_an_ordinary_user_is_refused_and_no_thread_is_left_half_set():
+    message, threads = run_child(DEFAULT_PRIORITY, as_nobody=True)
+    assert message.startswith(f'normal priority: real-time priority {DEFAULT_PRIORITY} not permitted here'), message
+    assert 'CAP_SYS_NICE' in message
+    assert threads == [(os.SCHED_OTHER, 0)] * 3
 
 
 def test_priority_zero_leaves_the_process_as_it_was():

@@ -3,9 +3,9 @@
 Why: on a machine with few cores, whatever else runs (the viewer's browser tab, a build, a test
 runner) can hold the core that a command or the bridge's 100 Hz joint-state timer needs when it
 wakes. A thread in SCHED_FIFO takes a core from any ordinary thread at once, the way ros2_control
-runs its control loop. Measured with the viewer on and off (docs/viewer.md, run 26): the
-viewer's cost to the joint-state rate and to the command's first set-point went from 6.5% and
-56% to none measurable.
+runs its control loop. Measured with the viewer's tab on and off (docs/viewer.md, runs 27 and 28):
+with it, none of the graph's three figures moved by more than the benchmark can tell (every 95%
+interval inside [0.92, 1.05]); without it, the network's closed loop took 1.72 times as long.
 
 Every thread of the process gets it, DDS's receive and event threads included, after the node
 is built; threads made later inherit it from the thread that makes them. Processes the node
@@ -19,8 +19,8 @@ import os
 from pathlib import Path
 
 PRIORITY_VARIABLE = 'ICUB_ROS_REALTIME_PRIORITY'
-# Above an ordinary thread, below the kernel's own real-time threads (watchdogs at 99) and in the
-# middle of the range, as ros2_control and the ROS 2 real-time guides pick.
+# Above every ordinary thread, below the kernel's own real-time threads (watchdogs at 99), in the
+# middle of the range.
 DEFAULT_PRIORITY = 40
 MIN_PRIORITY, MAX_PRIORITY = 1, 98
 
@@ -60,13 +60,13 @@ def enter_realtime(priority: int) -> str:
             except ProcessLookupError:
                 pass  # a thread that ended meanwhile
     except PermissionError:
-        leave_realtime_all(threads)  # none half set: all or nothing
+        back_to_normal(threads)  # none half set: all or nothing
         return (f'normal priority: real-time priority {priority} not permitted here (needs CAP_SYS_NICE or '
                 f'an RLIMIT_RTPRIO of {priority}); other load on this machine can delay commands and joint states')
     return f'real-time priority {priority} (SCHED_FIFO) for its {len(threads)} threads'
 
 
-def leave_realtime_all(threads) -> None:
+def back_to_normal(threads) -> None:
     for tid in threads:
         try:
             os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
