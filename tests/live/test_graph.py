@@ -3,10 +3,12 @@ import os
 
 import pytest
 from livegraph import LiveGraph, default_checkpoint
-from rosgraph import ROOT, child_pids, realtime_permitted, thread_policies
+from rosgraph import ROOT, NodeProcess, child_pids, realtime_permitted, thread_policies, wait_for
 
 from grounding_lab import checkpoint as checkpoint_io
 from grounding_lab.data import load_dataset
+from icub_ros.graph import params_file
+from icub_ros.realtime import PRIORITY_VARIABLE, SUGGESTED_PRIORITY
 from icub_sim.lexicon import load_lexicon
 
 pytestmark = pytest.mark.graph
@@ -111,21 +113,32 @@ def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, wo
     assert follows(done['dtw']) == follows(offline['dtw']), (done['dtw'], offline['dtw'])
 
 
-def test_the_control_path_runs_at_real_time_priority_and_nothing_else_does(live):
-    """The bridge and the network in SCHED_FIFO where the machine permits it (icub_ros.realtime),
-    each saying so in its log; the detector, the tracker and the bridge's render workers not."""
-    from icub_ros.realtime import DEFAULT_PRIORITY
-    permitted = realtime_permitted()
+def test_the_control_path_runs_at_real_time_priority_only_when_asked(live, ros_env, tmp_path):
+    """By default every node runs ordinary, the control path saying so; with
+    ICUB_ROS_REALTIME_PRIORITY=40 (in a namespace of their own, beside the live graph) the bridge
+    and the network run SCHED_FIFO 40 where the machine permits it, and the bridge's render
+    worker does not (icub_ros.realtime)."""
     for process in live.processes:
-        policies = set(thread_policies(process.pid).values())
-        if process.name in ('icub_bridge', 'grounding_net') and permitted:
-            assert policies == {(os.SCHED_FIFO, DEFAULT_PRIORITY)}, (process.name, policies)
-            assert f'real-time priority {DEFAULT_PRIORITY} (SCHED_FIFO)' in process.log()
-        else:
-            assert policies == {(os.SCHED_OTHER, 0)}, (process.name, policies)
-    bridge = next(p for p in live.processes if p.name == 'icub_bridge')
-    workers = child_pids(bridge.pid)
-    assert workers, 'the bridge has no render worker'
-    for worker in workers:  # (Mesa's own threads there run SCHED_BATCH)
-        policies = {policy for policy, _ in thread_policies(worker).values()}
-        assert not policies & {os.SCHED_FIFO, os.SCHED_RR}, (worker, policies)
+        assert set(thread_policies(process.pid).values()) == {(os.SCHED_OTHER, 0)}, process.name
+        if process.name in ('icub_bridge', 'grounding_net'):
+            assert 'normal priority (ICUB_ROS_REALTIME_PRIORITY unset or 0)' in process.log()
+    env = {**ros_env, PRIORITY_VARIABLE: str(SUGGESTED_PRIORITY)}
+    args = ['--ros-args', '--params-file', str(params_file()), '-r', '__ns:=/realtime_probe']
+    asked = [NodeProcess('icub_bridge', env, args, tmp_path),
+             NodeProcess('grounding_net', env, [*args, '-p', f'checkpoint:={default_checkpoint()}'], tmp_path)]
+    try:
+        permitted = realtime_permitted()
+        said = 'real-time priority 40 (SCHED_FIFO)' if permitted else 'normal priority: real-time priority 40 not'
+        assert wait_for(lambda: all(said in p.log() for p in asked), 60), [p.log() for p in asked]
+        for process in asked:
+            policies = set(thread_policies(process.pid).values())
+            assert policies == ({(os.SCHED_FIFO, SUGGESTED_PRIORITY)} if permitted else {(os.SCHED_OTHER, 0)}), (
+                process.name, policies)
+        workers = child_pids(asked[0].pid)
+        assert workers, 'the bridge has no render worker'
+        for worker in workers:  # (Mesa's own threads there run SCHED_BATCH)
+            policies = {policy for policy, _ in thread_policies(worker).values()}
+            assert not policies & {os.SCHED_FIFO, os.SCHED_RR}, (worker, policies)
+    finally:
+        for process in asked:
+            process.stop()

@@ -324,6 +324,24 @@ def test_a_tool_never_recognised_is_rejected_after_the_scene_timeout(runner):
     assert runner.on_tick(10.0) == []
     rejected = statuses(runner.on_tick(10.2), 'rejected')
     assert rejected and 'tool not yet recognised' in rejected[0].fields['reason']
+    assert rejected[0].fields['scene'] == 'no features heard since the change'
+
+
+def test_a_refusal_says_what_the_features_since_the_change_were(runner):
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    runner.on_scene_change(1.0)
+    runner.on_command(1.1, 'CUT SAW')
+    for t in (1.2, 1.4, 1.6):  # from a frame taken before the change: not counted
+        runner.on_frame(0.9)
+        runner.on_features(t, DATASET['features']['SAW'])
+    runner.on_frame(1.5)
+    for t in (2.0, 2.2):  # two alike from after it, short of settle_count
+        runner.on_features(t, DATASET['features']['SAW'])
+    rejected = statuses(runner.on_tick(11.2), 'rejected')
+    assert rejected[0].fields['scene'] == ('5 features heard since the change, 3 of them from frames taken before it '
+                                           '(the last of those 0.40 s short of the change + frame_margin), the last 2 '
+                                           'alike (settle_count 3)'), rejected
 
 
 def test_a_bad_command_after_a_placement_is_rejected_at_once(runner):

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from rosgraph import ROOT, VENV_BIN, realtime_permitted
 
-from icub_ros.realtime import DEFAULT_PRIORITY, PRIORITY_VARIABLE, PriorityError, wanted_priority
+from icub_ros.realtime import PRIORITY_VARIABLE, SUGGESTED_PRIORITY, PriorityError, wanted_priority
 
 # A child process with one extra thread before and one after; it prints the message, then the
 # policy and priority of every thread it has.
@@ -45,9 +45,11 @@ def run_child(priority: int, as_nobody: bool = False) -> tuple[str, list[tuple[i
     return out[0], [tuple(map(int, line.split())) for line in out[1:]]
 
 
-def test_the_priority_is_the_default_unless_the_variable_names_one(monkeypatch):
+def test_no_priority_unless_the_variable_names_one(monkeypatch):
     monkeypatch.delenv(PRIORITY_VARIABLE, raising=False)
-    assert wanted_priority() == DEFAULT_PRIORITY
+    assert wanted_priority() == 0
+    monkeypatch.setenv(PRIORITY_VARIABLE, '')
+    assert wanted_priority() == 0
     monkeypatch.setenv(PRIORITY_VARIABLE, '0')
     assert wanted_priority() == 0
     monkeypatch.setenv(PRIORITY_VARIABLE, ' 60 ')
@@ -62,28 +64,28 @@ def test_a_bad_priority_is_one_clear_error(monkeypatch, text):
 
 
 def test_every_thread_takes_the_priority_and_a_later_one_inherits_it_or_none_does():
-    message, threads = run_child(DEFAULT_PRIORITY)
+    message, threads = run_child(SUGGESTED_PRIORITY)
     assert len(threads) == 3, threads
     if realtime_permitted():
-        assert message == f'real-time priority {DEFAULT_PRIORITY} (SCHED_FIFO) for its 2 threads'
-        assert threads == [(os.SCHED_FIFO, DEFAULT_PRIORITY)] * 3
+        assert message == f'real-time priority {SUGGESTED_PRIORITY} (SCHED_FIFO) for its 2 threads'
+        assert threads == [(os.SCHED_FIFO, SUGGESTED_PRIORITY)] * 3
     else:  # all or nothing, and said
-        assert message.startswith(f'normal priority: real-time priority {DEFAULT_PRIORITY} not permitted'), message
+        assert message.startswith(f'normal priority: real-time priority {SUGGESTED_PRIORITY} not permitted'), message
         assert threads == [(os.SCHED_OTHER, 0)] * 3
 
 
 @pytest.mark.skipif(os.geteuid() != 0 or not shutil.which('setpriv') or not SYSTEM_PYTHON.exists(),
                     reason='needs root (to become nobody), setpriv and /usr/bin/python3')
 def test_an_ordinary_user_is_refused_and_no_thread_is_left_half_set():
-    message, threads = run_child(DEFAULT_PRIORITY, as_nobody=True)
-    assert message.startswith(f'normal priority: real-time priority {DEFAULT_PRIORITY} not permitted here'), message
+    message, threads = run_child(SUGGESTED_PRIORITY, as_nobody=True)
+    assert message.startswith(f'normal priority: real-time priority {SUGGESTED_PRIORITY} not permitted here'), message
     assert 'CAP_SYS_NICE' in message
     assert threads == [(os.SCHED_OTHER, 0)] * 3
 
 
 def test_priority_zero_leaves_the_process_as_it_was():
     message, threads = run_child(0)
-    assert message == 'normal priority (ICUB_ROS_REALTIME_PRIORITY=0)'
+    assert message == 'normal priority (ICUB_ROS_REALTIME_PRIORITY unset or 0)'
     assert threads == [(os.SCHED_OTHER, 0)] * 3
 
 

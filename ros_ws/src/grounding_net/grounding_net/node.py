@@ -164,7 +164,8 @@ class GroundingNode(Node):
         message = {'state': status.state, 'command': status.command, 'stamp': self._now(), **fields}
         self.status_publisher.publish(String(data=json.dumps(message)))
         if status.state in ('rejected', 'aborted', 'dropped'):
-            self.get_logger().warning(f'{status.state} {status.command!r}: {fields.get("reason")}')
+            scene = f' ({fields["scene"]})' if 'scene' in fields else ''
+            self.get_logger().warning(f'{status.state} {status.command!r}: {fields.get("reason")}{scene}')
         elif status.state != 'executing':
             self.get_logger().info(f'{status.state} {status.command!r}' + (
                 f' -> {fields["nearest_action"]}' if 'nearest_action' in fields else ''))

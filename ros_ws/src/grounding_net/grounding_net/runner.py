@@ -130,6 +130,8 @@ class SceneWatch:
         self.run_length = 0                    # ... this many times in a row ...
         self.run_since = 0.0                   # ... since then
         self.frame_stamp: float | None = None  # s, of the latest frame the detector found a blob in
+        self.heard = self.from_before = 0      # features since the change; of them, from older frames
+        self.short_by = 0.0                    # s, the last older frame short of change + frame_margin
 
     @property
     def settled(self) -> bool:
@@ -139,12 +141,16 @@ class SceneWatch:
         if self.settled:  # a second change before settling keeps the first scene's features
             self.before = current_features
         self.changed_at, self.run_value, self.run_length = now, None, 0
+        self.heard = self.from_before = 0
 
     def on_features(self, now: float, value) -> None:
         if self.settled:
             return
+        self.heard += 1
         if value is not None and self.frame_stamp is not None and (
                 self.frame_stamp < self.changed_at + self.config.frame_margin):
+            self.from_before += 1
+            self.short_by = self.changed_at + self.config.frame_margin - self.frame_stamp
             return  # the detector is still on frames taken before the change (a lagging detector)
         if self.run_length and _same(value, self.run_value):
             self.run_length += 1
@@ -153,6 +159,16 @@ class SceneWatch:
         stable = self.run_length >= self.config.settle_count and now - self.run_since >= self.config.settle_time
         if stable and (not _same(value, self.before) or now - self.changed_at >= self.config.same_scene_settle):
             self.changed_at = None
+
+    def unsettled_because(self) -> str:
+        """What the detector's features since the change were, for a command refused waiting."""
+        if not self.heard:
+            return 'no features heard since the change'
+        text = f'{self.heard} features heard since the change'
+        if self.from_before:
+            text += (f', {self.from_before} of them from frames taken before it (the last of those'
+                     f' {self.short_by:.2f} s short of the change + frame_margin)')
+        return text + f', the last {self.run_length} alike (settle_count {self.config.settle_count})'
 
 
 class CommandRunner:
@@ -324,7 +340,8 @@ class CommandRunner:
             self.pending = None
             return [Status('rejected', echo(text), {
                 'reason': 'tool not yet recognised: the scene changed and the object detector has not '
-                          f'settled on it within {self.config.scene_timeout:g} s'})]
+                          f'settled on it within {self.config.scene_timeout:g} s',
+                'scene': self.scene.unsettled_because()})]
         return []
 
     def _take_answer_token(self, now: float) -> bool:

@@ -12,6 +12,11 @@ is built; threads made later inherit it from the thread that makes them. Process
 starts (the bridge's render workers) leave it again themselves (icub_sim.render_process).
 Where it is not permitted (no CAP_SYS_NICE, RLIMIT_RTPRIO 0: an ordinary user by default), the
 node runs at normal priority and says so once.
+
+It is asked for, not the default (ICUB_ROS_REALTIME_PRIORITY=40): with it on, a network killed and
+restarted under load lost the detector's features for good in 2 of 3 runs of
+tests/reliability/test_supervision.py (0 of 2 without it), the kind of failure Fast DDS's shared
+memory transport is known for after a kill -9 (docs/architecture.md).
 """
 from __future__ import annotations
 
@@ -19,9 +24,9 @@ import os
 from pathlib import Path
 
 PRIORITY_VARIABLE = 'ICUB_ROS_REALTIME_PRIORITY'
-# Above every ordinary thread, below the kernel's own real-time threads (watchdogs at 99), in the
-# middle of the range.
-DEFAULT_PRIORITY = 40
+# The one to ask for: above every ordinary thread, below the kernel's own real-time threads
+# (watchdogs at 99), in the middle of the range.
+SUGGESTED_PRIORITY = 40
 MIN_PRIORITY, MAX_PRIORITY = 1, 98
 
 
@@ -30,10 +35,10 @@ class PriorityError(ValueError):
 
 
 def wanted_priority() -> int:
-    """The priority asked for: ICUB_ROS_REALTIME_PRIORITY when set (0: none), else the default."""
+    """The priority asked for: ICUB_ROS_REALTIME_PRIORITY when set, else 0 (none)."""
     text = os.environ.get(PRIORITY_VARIABLE, '').strip()
     if not text:
-        return DEFAULT_PRIORITY
+        return 0
     try:
         priority = int(text)
     except ValueError:
@@ -51,7 +56,7 @@ def threads_of_this_process() -> list[int]:
 def enter_realtime(priority: int) -> str:
     """Put every thread of this process in SCHED_FIFO at `priority`; one line saying what happened."""
     if priority == 0:
-        return f'normal priority ({PRIORITY_VARIABLE}=0)'
+        return f'normal priority ({PRIORITY_VARIABLE} unset or 0)'
     threads = threads_of_this_process()
     try:
         for tid in threads:
