@@ -14,9 +14,8 @@ Where it is not permitted (no CAP_SYS_NICE, RLIMIT_RTPRIO 0: an ordinary user by
 node runs at normal priority and says so once.
 
 It is asked for, not the default (ICUB_ROS_REALTIME_PRIORITY=40): with it on, a network killed and
-restarted under load lost the detector's features for good in 2 of 3 runs of
-tests/reliability/test_supervision.py (0 of 2 without it), the kind of failure Fast DDS's shared
-memory transport is known for after a kill -9 (docs/architecture.md).
+restarted heard the detector's features at a trickle or not at all in the supervision tests (CI,
+and 1 of 2 trial runs under load; 0 of 2 without it); the cause is not found (docs/architecture.md).
 """
 from __future__ import annotations
 
