@@ -133,6 +133,8 @@ const handlers = {
     const trajectory = $('trajectory-plots');
     trajectory.replaceChildren();
     state.trajectoryCanvases = m.arm_joints.map(name => ({ name, canvas: makeCanvas(trajectory, 250, 110) }));
+    $('connection').textContent = 'live';
+    $('connection').className = 'on';
   },
   joints(m) {
     const last = state.rows.length ? state.rows[state.rows.length - 1][0] : -Infinity;
@@ -215,7 +217,9 @@ function connect() {
   const socket = new WebSocket(`ws://${location.host}/ws`);
   socket.binaryType = 'arraybuffer';
   state.socket = socket;
-  socket.onopen = () => { $('connection').textContent = 'live'; $('connection').className = 'on'; };
+  // 'live' only once the node's hello is in (handlers.hello): before it the tool picker and the
+  // plots are still empty.
+  socket.onopen = () => { $('connection').textContent = 'connected; waiting for the node'; };
   socket.onclose = () => {
     $('connection').textContent = 'disconnected; retrying';
     $('connection').className = 'off';
