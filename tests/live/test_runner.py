@@ -382,3 +382,14 @@ def test_a_lagging_detector_s_old_frames_never_settle_the_scene(runner):
         hear_robot(runner, now)
     assert statuses(effects, 'accepted') and runner.execution.command.text == 'CUT SAW'
     np.testing.assert_array_equal(runner.execution.features, np.round(DATASET['features']['SAW']))
+
+
+def test_a_refusal_after_one_feature_says_one_feature(runner):
+    runner.on_features(0.0, DATASET['features']['KNIFE'])
+    hear_robot(runner, 0.0)
+    runner.on_scene_change(1.0)
+    runner.on_command(1.1, 'CUT SAW')
+    runner.on_frame(1.5)
+    runner.on_features(2.0, DATASET['features']['SAW'])
+    rejected = statuses(runner.on_tick(11.2), 'rejected')
+    assert rejected[0].fields['scene'] == '1 feature heard since the change, the last 1 alike (settle_count 3)'

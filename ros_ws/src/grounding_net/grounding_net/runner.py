@@ -164,7 +164,7 @@ class SceneWatch:
         """What the detector's features since the change were, for a command refused waiting."""
         if not self.heard:
             return 'no features heard since the change'
-        text = f'{self.heard} features heard since the change'
+        text = f'{self.heard} feature{"" if self.heard == 1 else "s"} heard since the change'
         if self.from_before:
             text += (f', {self.from_before} of them from frames taken before it (the last of those'
                      f' {self.short_by:.2f} s short of the change + frame_margin)')

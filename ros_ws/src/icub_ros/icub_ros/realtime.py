@@ -15,7 +15,9 @@ node runs at normal priority and says so once.
 
 It is asked for, not the default (ICUB_ROS_REALTIME_PRIORITY=40): with it on, a network killed and
 restarted heard the detector's features at a trickle or not at all in the supervision tests (CI,
-and 1 of 2 trial runs under load; 0 of 2 without it); the cause is not found (docs/architecture.md).
+and 1 of 2 trial runs under load; 0 of 2 without it; the cause is not found), and in another CI run
+with it the network, taking a flood of commands first, starved the test's own ordinary publisher
+(docs/architecture.md).
 """
 from __future__ import annotations
 
