@@ -128,7 +128,8 @@ def test_the_control_path_runs_at_real_time_priority_only_when_asked(live, ros_e
              NodeProcess('grounding_net', env, [*args, '-p', f'checkpoint:={default_checkpoint()}'], tmp_path)]
     try:
         permitted = realtime_permitted()
-        said = 'real-time priority 40 (SCHED_FIFO)' if permitted else 'normal priority: real-time priority 40 not'
+        said = (f'real-time priority {SUGGESTED_PRIORITY} (SCHED_FIFO)' if permitted
+                else f'normal priority: real-time priority {SUGGESTED_PRIORITY} not')
         assert wait_for(lambda: all(said in p.log() for p in asked), 60), [p.log() for p in asked]
         for process in asked:
             policies = set(thread_policies(process.pid).values())
