@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from icub_bridge.commands import RobotCommandError
-from icub_bridge.simulation import HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore, home_arm_positions
+from icub_bridge.simulation import HOME_ARM_POSITIONS, MAX_LAG_S, BridgeConfig, BridgeCore, Pacer, home_arm_positions
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS
 from icub_sim.world import TIME_STEP
 
@@ -124,3 +124,30 @@ def test_bad_config_is_refused_before_anything_starts():
         BridgeCore.create(BridgeConfig(start_arm=(0.0, 1.0)))
     with pytest.raises(ValueError, match='camera_period'):
         BridgeConfig(camera_period=-1.0).check()
+
+
+def test_the_pacer_sends_each_tick_at_the_same_rate_however_the_ticks_jitter():
+    due = Pacer(0.010, 0.010).due
+    ticks = [0.0100 + 0.010 * k + jitter for k, jitter in enumerate([0.0, 0.003, 0.0001, 0.004, 0.0, 0.002] * 50)]
+    assert all(due(t) for t in ticks)
+
+
+def test_the_pacer_halves_a_tick_for_a_stream_at_half_its_rate():
+    due = Pacer(0.020, 0.010).due
+    sent = [due(0.010 * k + 0.0004 * (k % 3)) for k in range(1, 201)]
+    assert sum(sent) == 100
+    assert not any(a and b for a, b in zip(sent, sent[1:])), 'two in a row at half the rate'
+
+
+def test_after_a_stall_the_pacer_sends_one_sample_not_a_burst():
+    due = Pacer(0.010, 0.010).due
+    assert due(1.000) and due(1.010)
+    assert due(1.500)                        # a half-second stall: one sample now ...
+    assert [due(1.500 + 0.010 * k) for k in range(1, 4)] == [True] * 3  # ... then the rate again
+    assert not due(1.5301)                   # a second tick inside the same period sends nothing
+
+
+@pytest.mark.parametrize('period, tick', [(0.01, 0.02), (0.0, 0.0), (float('nan'), 0.01), (0.01, -1.0)])
+def test_a_pacer_needs_a_tick_no_slower_than_its_stream(period, tick):
+    with pytest.raises(ValueError, match='tick_period <= period'):
+        Pacer(period, tick)

@@ -25,7 +25,7 @@ from icub_sim.robot import DEFAULT_MODEL
 
 from .commands import RobotCommandError
 from .conversion import ConversionError, joint_command_from_msg, joint_state_msg
-from .simulation import MAX_RENDER_WORKERS, NECK_ZERO, BridgeConfig, BridgeCore, home_arm_positions
+from .simulation import MAX_RENDER_WORKERS, NECK_ZERO, BridgeConfig, BridgeCore, Pacer, home_arm_positions
 
 RENDER_RESTART_PERIOD_S = 5.0
 REFUSAL_PERIOD_S = 5.0
@@ -85,10 +85,14 @@ class ICubBridge(Node):
         self.sim_stamps = bool(self.get_parameter('use_sim_time').value)
         # The bridge drives physics from the wall clock, so its own timers must not wait for
         # the sim time they make (with use_sim_time, ROS-clock timers would never fire).
+        # One timer, not one per stream: each wake-up of this executor costs the machine a
+        # rebuilt wait set, and the joint state then goes out right after the physics it shows.
+        # It ticks at the faster of the two rates; the joint states are paced inside it.
         wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0 / control_rate, self._on_control_tick, clock=wall)
-        self.create_timer(1.0 / (joint_state_rate * config.real_time_factor), self._publish_joint_state,
-                          clock=wall)
+        joint_state_period = 1.0 / (joint_state_rate * config.real_time_factor)
+        tick_period = min(1.0 / control_rate, joint_state_period)
+        self.joint_states_due = Pacer(joint_state_period, tick_period).due
+        self.create_timer(tick_period, self._on_control_tick, clock=wall)
         if config.start_arm == tuple(home):
             self.get_logger().info(f'start pose: the hand at home, from the {home_source}')
         self.get_logger().info(
@@ -105,7 +109,10 @@ class ICubBridge(Node):
 
     def _on_control_tick(self):
         now = time.monotonic()
-        if self.core.advance(now):
+        stepped = self.core.advance(now)
+        if self.joint_states_due(now):  # first: the control loop's input, before the camera's work
+            self._publish_joint_state()
+        if stepped:
             self.clock_pub.publish(ClockMsg(clock=stamp_from_seconds(self.core.sim_time)))
         self._service_camera(now)
 

@@ -92,6 +92,31 @@ class BridgeConfig:
                              f'got {self.render_workers!r}')
 
 
+class Pacer:
+    """Whether a stream is due at a tick, for a stream polled by a timer as fast as it or faster.
+
+    Paced from its own schedule, not from the tick that sent it, so the rate is the period's
+    however the ticks jitter; a tick is taken as on time within half a tick period of the
+    schedule (the timer fires at its schedule or a little after, never early by more). After
+    a stall longer than a period the schedule restarts from now: missed samples are not
+    sent in a burst, since each would only repeat the latest state.
+    """
+
+    def __init__(self, period: float, tick_period: float):
+        if not (math.isfinite(period) and math.isfinite(tick_period) and 0 < tick_period <= period):
+            raise ValueError(f'a Pacer needs 0 < tick_period <= period, got {tick_period} and {period}')
+        self.period = period
+        self.slack = tick_period / 2
+        self.next_at: float | None = None
+
+    def due(self, now: float) -> bool:
+        if self.next_at is not None and now < self.next_at - self.slack:
+            return False
+        behind = self.next_at is None or now - self.next_at > self.period
+        self.next_at = (now if behind else self.next_at) + self.period
+        return True
+
+
 @dataclass(frozen=True)
 class Frame:
     rgb: object          # HxWx3 uint8 numpy array
