@@ -81,9 +81,8 @@ def test_a_command_runs_its_steps_and_finishes_with_the_nearest_action(runner):
             break
         now += 0.3
         setpoint = runner.execution.setpoints[-1]
-        hear_robot(runner, now, setpoint)  # the arm reached its last set-point
+        effects = hear_robot(runner, now, setpoint)  # the arm reached its last set-point
         heard[int(now * 1e9)] = setpoint
-        effects = runner.on_tick(now)
         steps += [s.fields['step'] for s in statuses(effects, 'executing')]
     assert steps == list(range(1, 13))
     done = statuses(effects, 'done')[0]
@@ -149,14 +148,14 @@ def test_a_step_waits_for_the_period_and_for_the_arm_but_not_forever(runner):
     hear_robot(runner, 0.0)
     runner.on_command(0.0, 'CHOP KNIFE')                  # step 1 at t = 0
     far = runner.live.home                                 # the arm has not moved yet
-    hear_robot(runner, 0.31, far)
-    assert runner.on_tick(0.2) == []                       # before the period
-    assert runner.on_tick(0.31) == [] and runner.execution.step == 1   # the arm is not there
-    hear_robot(runner, 0.5, runner.execution.setpoints[-1])
-    assert statuses(runner.on_tick(0.5), 'executing')[0].fields['step'] == 2   # reached: step
-    hear_robot(runner, 1.6, far)
-    assert runner.on_tick(1.4) == []
-    assert statuses(runner.on_tick(1.5), 'executing')[0].fields['step'] == 3   # step_timeout (1 s)
+    assert hear_robot(runner, 0.2, runner.execution.setpoints[-1]) == []   # before the period
+    assert hear_robot(runner, 0.31, far) == [] and runner.execution.step == 1   # the arm is not there
+    assert runner.on_tick(0.4) == [] and runner.execution.step == 1    # a tick does not step
+    reached = hear_robot(runner, 0.5, runner.execution.setpoints[-1])
+    assert statuses(reached, 'executing')[0].fields['step'] == 2       # reached: step, on that state
+    assert isinstance(reached[0], Setpoint)
+    assert hear_robot(runner, 1.4, far) == []
+    assert statuses(hear_robot(runner, 1.5, far), 'executing')[0].fields['step'] == 3   # step_timeout (1 s)
 
 
 # --- faults end a command honestly (issue 12) ----------------------------------------------

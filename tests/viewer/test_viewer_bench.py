@@ -25,6 +25,8 @@ def test_the_viewer_benchmark_prints_one_line_with_both_conditions(ros_env, tmp_
     for condition in ('viewer_off', 'viewer_on'):
         assert figures[condition]['commands_not_done'] == 0, figures
         assert figures[condition]['command_to_first_setpoint_ms']['n'] == 1
+        assert figures[condition]['command_to_first_setpoint_ms_values'] == [
+            figures[condition]['command_to_first_setpoint_ms']['median']]
         assert 50 < figures[condition]['joint_state_hz'] <= 101, figures  # the bridge's 100 Hz, heard
     assert figures['page_frames_hz'] > 1 and figures['viewer_cpu_percent'] > 0, figures
     steal = figures['steal_percent_by_round']

@@ -216,7 +216,13 @@ class CommandRunner:
         self.joint_stamp_ns = int(stamp_ns)
         self.joint_sequence = sequence
         # Clients can wait for 'ready' instead of guessing when the robot is heard.
-        return effects + ([Status('ready', '')] if lost or restarted else [])
+        effects += [Status('ready', '')] if lost or restarted else []
+        # A step is taken on the joint state it reads, as it arrives: the set-point is built on
+        # the newest state, a delivery after it was published. (On a free-running tick it was
+        # built on whatever state the tick found, 1 to 13 ms old by the phase of the two timers.)
+        if self.execution is not None and self._step_due(now):
+            effects += self._finish() if self.execution.finished_stepping else self._step(now, self.joints.value)
+        return effects
 
     def on_features(self, now: float, values) -> None:
         """The detector's 16 features, or none (no tool in view). ValueError for a bad message."""
@@ -262,8 +268,8 @@ class CommandRunner:
 
     def on_tick(self, now: float) -> list:
         """Called often (every few tens of ms): reports drops, aborts a command whose robot
-        went silent, answers a command that waited for the scene, steps when a step is due,
-        finishes after the last one."""
+        went silent, answers a command that waited for the scene. (Steps, and the finish after
+        the last one, come with the joint states: on_joint_state.)"""
         effects = self._report_dropped(now)
         # A tick long after the last one means this process was stalled (a loaded machine):
         # the joint states that came meanwhile wait in its queue, behind this tick, so it
@@ -278,11 +284,7 @@ class CommandRunner:
         if silent > self.config.joint_timeout and not stalled:
             return effects + self._abort(f'no joint states for {silent:.2f} s '
                                          f'(joint_timeout {self.config.joint_timeout:g} s)')
-        if not self._step_due(now):
-            return effects
-        if self.execution.finished_stepping:
-            return effects + self._finish()
-        return effects + self._step(now, self.joints.value)
+        return effects
 
     # --- rules -------------------------------------------------------------------------
     def _restarted(self, stamp_ns: int, sequence: int | None) -> str:

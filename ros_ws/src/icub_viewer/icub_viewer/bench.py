@@ -292,6 +292,8 @@ def condition_figures(phases: list[dict]) -> dict:
                                                  / seconds, 2),
         'joint_state_gap_p95_ms': round(float(np.median([p['joint_state_gap_p95_ms'] for p in phases])), 2),
         'command_to_first_setpoint_ms': summary([v for p in phases for v in p['first_setpoint_ms']]),
+        # Every command's, sorted: a ratio of medians is only as steady as the values near the median.
+        'command_to_first_setpoint_ms_values': sorted(round(v, 3) for p in phases for v in p['first_setpoint_ms']),
         # Its part inside the network node (callback -> set-point published); the rest is transport
         # and wake-up.
         'command_in_network_node_ms': summary([v for p in phases for v in p['in_node_ms']]),
