@@ -58,7 +58,8 @@ class ICubBridge(Node):
         # Rates are per simulated second: at half speed the camera and the joint stream go out
         # half as often on the wall clock, and as often as ever in the graph's (sim) time.
         config = dataclasses.replace(config, camera_period=config.camera_period / config.real_time_factor)
-        control_rate = param('control_rate', 100.0, 'Hz: physics service and control ticks', minimum=1.0,
+        control_rate = param('control_rate', 100.0, 'Hz: the control tick (physics, the joint state when due, '
+                             'the camera); it ticks at joint_state_rate where that is faster', minimum=1.0,
                              maximum=1000.0)
         joint_state_rate = param('joint_state_rate', 100.0, 'Hz: icub/joint_states', minimum=1.0, maximum=1000.0)
         self.camera_frame = param('camera_frame_id', 'head_camera_optical', 'frame_id of the camera images')
