@@ -5,8 +5,9 @@
 #   scripts/bench_graph.sh --viewer [--rounds R] [--repeats N] [--browser-niceness K] [--idle-class]
 #       [--on node|camera-subscriber|busy-loop [--duty D]]   joint-state rate and command latency with the
 #       viewer (node + a headless Chromium tab, or a stand-in) off and on, alternating, one run
+#   .venv/bin/python -m icub_viewer.bench_pool RUN.json...   several --viewer runs read as one
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n '2,7p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 LOG_DIR="${BENCH_LOG_DIR:-$ROOT/out/logs-bench}"

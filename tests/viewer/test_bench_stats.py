@@ -46,3 +46,16 @@ def test_too_little_to_tell_is_undecided():
     assert paired_ratio_interval([1.0, 2.0], [1.0]) is None
     assert paired_ratio_interval([90.8, 94.3], [96.7, 98.9]) is None  # two rounds: no interval
     assert verdict(None) == 'undecided'
+
+
+def test_pooled_runs_narrow_the_interval_and_keep_each_run_apart():
+    from icub_viewer.bench_stats import pooled_ratio_interval
+    # Three runs on hosts of different speed, the same 10% slower with the viewer in each.
+    offs = [RNG.lognormal(np.log(scale), 0.4, 60) for scale in (0.7, 1.0, 1.4)]
+    ons = [RNG.lognormal(np.log(scale * 1.1), 0.4, 60) for scale in (0.7, 1.0, 1.4)]
+    one = ratio_interval(ons[0], offs[0])
+    pooled = pooled_ratio_interval(ons, offs)
+    assert pooled[0] < 1.1 < pooled[1]
+    assert pooled[1] - pooled[0] < one[1] - one[0]
+    assert pooled_ratio_interval(ons, offs, seed=3) == pooled_ratio_interval(ons, offs, seed=3)
+    assert pooled_ratio_interval(ons[:2], offs) is None and pooled_ratio_interval([], []) is None

@@ -40,6 +40,10 @@ class DemoClient(Node):
         self.create_subscription(Float32MultiArray, 'object_detector/features',
                                  lambda m: self.features.append((time.monotonic(), np.array(m.data))), qos.COMMAND)
         self.create_subscription(Image, 'icub/camera/image_raw', self._on_image, qos.SENSOR_SUBSCRIBER)
+        # One publisher for every command: a new one per command would be matched anew each time
+        # (and kept until the node ends).
+        self.command_publisher = self.create_publisher(String, 'grounding/command', qos.COMMAND)
+        self.place_publisher = self.create_publisher(String, 'sim/object', qos.COMMAND)
 
     def _on_image(self, msg: Image) -> None:
         try:
@@ -51,22 +55,25 @@ class DemoClient(Node):
         return spin_until(self, predicate, timeout) or None
 
     def place(self, tool: str, expected_features, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
-        return place_and_settle(self, self.features, tool, expected_features, timeout, stable_for)
+        return place_and_settle(self, self.features, tool, expected_features, timeout, stable_for,
+                                publisher=self.place_publisher)
 
     def say(self, text: str, timeout: float = 60.0) -> dict | None:
         since = time.time()
-        publish_string(self, 'grounding/command', text, 15.0)
+        publish_string(self, 'grounding/command', text, 15.0, publisher=self.command_publisher)
         final = lambda: next((s for s in self.statuses if s['command'] == text and s['stamp'] >= since
                               and s['state'] in ('done', 'rejected')), None)
         return self.spin_until(final, timeout)
 
 
-def place_and_settle(node, features, tool: str, expected, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
+def place_and_settle(node, features, tool: str, expected, timeout: float = 20.0, stable_for: float = 1.0,
+                     publisher=None) -> bool:
     """Place the tool; True once the detector has reported its features for `stable_for`
     seconds (the head turns to the tool first, and the network latches what it sees).
-    `features`: the (monotonic time, features) pairs `node` collects."""
+    `features`: the (monotonic time, features) pairs `node` collects; `publisher`: the node's
+    own on sim/object, if it keeps one (else a new one is made)."""
     since = time.monotonic()
-    publish_string(node, 'sim/object', tool, 15.0, node_name='icub_bridge')
+    publish_string(node, 'sim/object', tool, 15.0, publisher=publisher, node_name='icub_bridge')
 
     def stable():
         now = time.monotonic()

@@ -27,6 +27,20 @@ def ratio_interval(on, off, statistic=np.median, seed: int = 0) -> tuple[float, 
     return _central(ratios)
 
 
+def pooled_ratio_interval(on_runs, off_runs, statistic=np.median, seed: int = 0) -> tuple[float, float] | None:
+    """ratio_interval over several runs of the benchmark pooled: each run's commands are
+    resampled within that run (a stratified bootstrap), so a run that met a busier host
+    weighs by its commands, and the difference between runs is not read as noise within one."""
+    on_runs = [np.asarray(values, dtype=float) for values in on_runs]
+    off_runs = [np.asarray(values, dtype=float) for values in off_runs]
+    if len(on_runs) != len(off_runs) or not on_runs or any(v.size < 2 for v in on_runs + off_runs):
+        return None
+    rng = np.random.default_rng(seed)
+    pool = lambda runs: np.concatenate([v[rng.integers(0, v.size, (RESAMPLES, v.size))] for v in runs], axis=1)  # noqa: E731
+    a, b = statistic(pool(on_runs), axis=1), statistic(pool(off_runs), axis=1)
+    return _central(a[b > 0] / b[b > 0])
+
+
 def paired_ratio_interval(on, off, seed: int = 0) -> tuple[float, float] | None:
     """A bootstrap interval of the mean of per-round ratios on_k / off_k: each round's off and
     on phases ran next to each other, so a change of the machine's load falls on both."""
