@@ -95,7 +95,7 @@ def main(argv=None) -> int:
         runs = [read_run(path) for path in args.files]
         print(json.dumps(pool(runs, [str(path) for path in args.files])))
     except PoolError as err:
-        print(f'icub_viewer_bench_pool: {err}', file=sys.stderr)
+        print(f'icub_viewer.bench_pool: {err}', file=sys.stderr)
         return 2
     return 0
 
