@@ -51,6 +51,12 @@ def test_runs_with_other_settings_do_not_pool(tmp_path, capsys):
     ('', 'no JSON line'),
     ('not json at all\n', 'no JSON line'),
     (json.dumps({'viewer_off': {'command_to_first_setpoint_ms': {'median': 1.0}}}), 'kept only the median'),
+    (json.dumps({'viewer_off': 3}), 'kept only the median'),
+    (json.dumps({'viewer_off': {'command_to_first_setpoint_ms_values': [0.8, 'x']},
+                 'viewer_on': {'command_to_first_setpoint_ms_values': [0.9]}}), 'is not a list of latencies'),
+    (json.dumps({'viewer_off': {'command_to_first_setpoint_ms_values': [0.8]},
+                 'viewer_on': {'command_to_first_setpoint_ms_values': [0.9]},
+                 'joint_state_hz_by_round': {'off': [99.0, 98.0], 'on': [99.0]}}), 'as many rates'),
 ])
 def test_a_file_that_is_not_a_run_is_named_with_what_it_lacks(tmp_path, capsys, text, why):
     path = tmp_path / 'bad.json'

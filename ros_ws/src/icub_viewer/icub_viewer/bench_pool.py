@@ -46,12 +46,23 @@ def read_run(path: Path) -> dict:
     else:
         raise PoolError(f'{path}: no JSON line (the output of scripts/bench_graph.sh --viewer)')
     for condition in ('viewer_off', 'viewer_on'):
-        if LATENCY not in run.get(condition, {}):
+        figures = run.get(condition)
+        if not isinstance(figures, dict) or LATENCY not in figures:
             raise PoolError(f'{path}: no {condition}.{LATENCY} (a run of the viewer benchmark from '
                             'before 19 Dec 2026 kept only the median; run it again)')
-    if 'joint_state_hz_by_round' not in run:
-        raise PoolError(f'{path}: no joint_state_hz_by_round')
+        if not _positive_numbers(figures[LATENCY]):
+            raise PoolError(f'{path}: {condition}.{LATENCY} is not a list of latencies (ms, above 0)')
+    rounds = run.get('joint_state_hz_by_round')
+    if not (isinstance(rounds, dict) and _positive_numbers(rounds.get('off')) and _positive_numbers(rounds.get('on'))
+            and len(rounds['off']) == len(rounds['on'])):
+        raise PoolError(f'{path}: no joint_state_hz_by_round with as many rates (Hz, above 0) on as off')
     return run
+
+
+def _positive_numbers(values) -> bool:
+    """A non-empty list of finite numbers above 0."""
+    return (isinstance(values, list) and len(values) > 0
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < float('inf') for v in values))
 
 
 def pool(runs: list[dict], names: list[str]) -> dict:
