@@ -240,7 +240,12 @@ def test_ready_waits_for_every_stream_and_every_publisher():
     assert not_ready_for('/icub/joint_states', 1, 1) is None
     assert not_ready_for('/grounding/command', 0, 0) is None  # nobody has to have sent a command
     assert not_ready_for('/grounding/command', 1, 0) == '0 of its 1 publishers matched'
-    assert not_ready_for('/grounding/status', 0, 0) is None  # latched: a late match still gets it
+    # A node's topic needs its writer found, events and latched ones too: a CI run's recorder,
+    # ready before it had found the tracker's writer, lost the first three gaze shifts.
+    for topic in ('/icub/head/command', '/icub/right_arm/command', '/grounding/words', '/grounding/status',
+                  '/object_detector/features'):
+        assert not_ready_for(topic, 0, 0) == 'no publisher found yet', topic
+        assert not_ready_for(topic, 1, 1) is None, topic
     assert not_ready_for('/robot1/icub/camera/image_raw', 0, None, '/robot1') == 'no publisher found yet'
     assert not_ready_for('/robot1/sim/object', 0, 0, '/robot1') is None
 

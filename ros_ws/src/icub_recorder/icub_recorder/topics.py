@@ -33,6 +33,10 @@ EVENT_TOPICS = ('/grounding/command', '/sim/object', '/icub/right_arm/command', 
                 '/icub/right_hand/grasp', '/grounding/words')
 # Latched (transient local) by their publishers: a late recorder still gets the last values.
 LATCHED_TOPICS = ('/grounding/status', '/object_detector/status', '/object_detector/features')
+# The only topics no node of the graph publishes (clients do: say.sh, place.sh, the demo, the
+# viewer): the ones a recorder may be ready without a publisher of. Every other topic has a
+# writer for as long as its node runs, and until the recorder has found it, what it sends is lost.
+CLIENT_TOPICS = ('/grounding/command', '/sim/object')
 
 # The camera topics a replay into a fresh detector needs (it reads the neck joints too).
 CAMERA_TOPICS = ('/icub/camera/image_raw', '/icub/camera/camera_info', '/icub/joint_states')
@@ -86,15 +90,16 @@ def not_ready_for(topic: str, publishers: int, matched: int | None, namespace: s
     """Why a recorder would still lose messages of `topic` (None: it would not).
 
     `publishers`: how many the graph has discovered; `matched`: how many of them our reader
-    has matched (None: no reader yet). A stream (any topic that is not an event or latched one)
-    needs a publisher found first: until then the recorder cannot even subscribe to it, and a
-    graph's streams run from its start. An event or latched topic may have none (a command
-    nobody sent yet; a latched value a late reader still gets)."""
+    has matched (None: no reader yet). Every topic a node of the graph publishes needs that
+    publisher found first, events and latched ones too: the recorder subscribes to the events
+    at start, but a writer it has not discovered sends to nobody (a CI run lost the tracker's
+    first three gaze shifts so), and a latched writer keeps only its last few values. Only a
+    client's topic (a command nobody sent yet) may have none."""
     if matched is None and publishers:
         return 'not subscribed yet'
     if publishers and matched < publishers:
         return f'{matched} of its {publishers} publishers matched'
-    if not publishers and contract_name(topic, namespace) not in EVENT_TOPICS + LATCHED_TOPICS:
+    if not publishers and contract_name(topic, namespace) not in CLIENT_TOPICS:
         return 'no publisher found yet'
     return None
 
