@@ -29,7 +29,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from . import realtime
+from . import realtime, transport
 
 SPIN_SLICE_S = 0.1  # a stop signal is acted on within this
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -101,6 +101,7 @@ def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 
     for it and the machine permits it (icub_ros.realtime)."""
     stop = StopRequest()
     stop.install()  # before the node is built: a Ctrl-C during a slow start is a clean stop too
+    transport.use_graph_profile()  # read by Fast DDS when rclpy.init makes the participant
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
