@@ -113,33 +113,37 @@ def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, wo
     assert follows(done['dtw']) == follows(offline['dtw']), (done['dtw'], offline['dtw'])
 
 
-def test_the_control_path_runs_at_real_time_priority_only_when_asked(live, ros_env, tmp_path):
-    """By default every node runs ordinary, the control path saying so; with
-    ICUB_ROS_REALTIME_PRIORITY=40 (in a namespace of their own, beside the live graph) the bridge
-    and the network run SCHED_FIFO 40 where the machine permits it, and the bridge's render
-    worker does not (icub_ros.realtime)."""
+def test_the_control_path_runs_at_real_time_priority_unless_told_not_to(live, ros_env, tmp_path):
+    """By default the bridge and the network run SCHED_FIFO 40 where the machine permits it (the
+    live graph), every other node ordinary and the bridge's render worker too; with
+    ICUB_ROS_REALTIME_PRIORITY=0 (in a namespace of their own, beside the live graph) the bridge
+    and the network run ordinary and say so (icub_ros.realtime)."""
+    permitted = realtime_permitted()
+    control = {(os.SCHED_FIFO, SUGGESTED_PRIORITY)} if permitted else {(os.SCHED_OTHER, 0)}
     for process in live.processes:
-        assert set(thread_policies(process.pid).values()) == {(os.SCHED_OTHER, 0)}, process.name
-        if process.name in ('icub_bridge', 'grounding_net'):
-            assert 'normal priority (ICUB_ROS_REALTIME_PRIORITY unset or 0)' in process.log()
-    env = {**ros_env, PRIORITY_VARIABLE: str(SUGGESTED_PRIORITY)}
-    args = ['--ros-args', '--params-file', str(params_file()), '-r', '__ns:=/realtime_probe']
+        policies = set(thread_policies(process.pid).values())
+        on_path = process.name in ('icub_bridge', 'grounding_net')
+        assert policies == (control if on_path else {(os.SCHED_OTHER, 0)}), (process.name, policies)
+        if on_path:
+            said = (f'real-time priority {SUGGESTED_PRIORITY} (SCHED_FIFO)' if permitted
+                    else f'normal priority: real-time priority {SUGGESTED_PRIORITY} not')
+            assert said in process.log(), process.name
+    bridge = next(p for p in live.processes if p.name == 'icub_bridge')
+    workers = child_pids(bridge.pid)
+    assert workers, 'the bridge has no render worker'
+    for worker in workers:  # (Mesa's own threads there run SCHED_BATCH)
+        policies = {policy for policy, _ in thread_policies(worker).values()}
+        assert not policies & {os.SCHED_FIFO, os.SCHED_RR}, (worker, policies)
+    env = {**ros_env, PRIORITY_VARIABLE: '0'}
+    args = ['--ros-args', '--params-file', str(params_file()), '-r', '__ns:=/ordinary_probe']
     asked = [NodeProcess('icub_bridge', env, args, tmp_path),
              NodeProcess('grounding_net', env, [*args, '-p', f'checkpoint:={default_checkpoint()}'], tmp_path)]
     try:
-        permitted = realtime_permitted()
-        said = (f'real-time priority {SUGGESTED_PRIORITY} (SCHED_FIFO)' if permitted
-                else f'normal priority: real-time priority {SUGGESTED_PRIORITY} not')
+        said = f'normal priority ({PRIORITY_VARIABLE}=0)'
         assert wait_for(lambda: all(said in p.log() for p in asked), 60), [p.log() for p in asked]
         for process in asked:
             policies = set(thread_policies(process.pid).values())
-            assert policies == ({(os.SCHED_FIFO, SUGGESTED_PRIORITY)} if permitted else {(os.SCHED_OTHER, 0)}), (
-                process.name, policies)
-        workers = child_pids(asked[0].pid)
-        assert workers, 'the bridge has no render worker'
-        for worker in workers:  # (Mesa's own threads there run SCHED_BATCH)
-            policies = {policy for policy, _ in thread_policies(worker).values()}
-            assert not policies & {os.SCHED_FIFO, os.SCHED_RR}, (worker, policies)
+            assert policies == {(os.SCHED_OTHER, 0)}, (process.name, policies)
     finally:
         for process in asked:
             process.stop()

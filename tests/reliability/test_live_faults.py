@@ -3,7 +3,9 @@ node subscribes to, a flood of commands, commands right after placements, and a 
 checks every joint state against the URDF limits throughout. One graph for the module."""
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import struct
 import time
 import xml.etree.ElementTree as ET
@@ -14,13 +16,14 @@ import pytest
 from geometry_msgs.msg import PointStamped
 from livegraph import LiveGraph, default_checkpoint
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from rosgraph import ROOT, wait_for
+from rosgraph import ROOT, realtime_permitted, wait_for
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float32MultiArray, String
 
 from grounding_lab.data import load_dataset
 from grounding_net.runner import echo
 from icub_ros.qos import COMMAND, LATEST
+from icub_ros.realtime import wanted_priority
 from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, resolved_urdf
 
 pytestmark = pytest.mark.graph
@@ -137,6 +140,22 @@ def test_a_command_right_after_a_placement_never_uses_the_previous_tool(live):
 
 
 # --- a flood of commands ------------------------------------------------------------------
+@contextlib.contextmanager
+def at_the_networks_priority():
+    """This thread at the network's real-time priority while it floods, where it has one: a
+    real-time network takes each command as it comes, ahead of an ordinary flooder, which then
+    cannot send the flood the test is about (844 a second in a CI run, 1,000 wanted)."""
+    priority = wanted_priority()
+    raised = bool(priority) and realtime_permitted()
+    if raised:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # this thread only
+    try:
+        yield
+    finally:
+        if raised:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
 def test_a_flood_of_commands_is_answered_or_counted_and_the_node_recovers(live):
     net = node_process(live, 'grounding_net')
     live.place('KNIFE', FEATURES['KNIFE'])
@@ -146,16 +165,17 @@ def test_a_flood_of_commands_is_answered_or_counted_and_the_node_recovers(live):
     assert live.client.wait_for_subscriber(flood_pub, 10)
     first = len(live.deep_statuses)
     sent, texts = 0, set()
-    started = time.monotonic()
-    while time.monotonic() - started < 5.0:                # >= 1,000 commands a second for 5 s
-        for _ in range(20):
-            text = (f'USE [flood {sent}] KNIFE' if sent % 3 == 0 else
-                    f'FLY{sent} ' + 'X' * (500 if sent % 3 == 1 else 10))
-            flood_pub.publish(String(data=text))
-            texts.add(echo(text))
-            sent += 1
-        time.sleep(max(0.0, started + sent / 1100 - time.monotonic()))
-    rate = sent / (time.monotonic() - started)
+    with at_the_networks_priority():
+        started = time.monotonic()
+        while time.monotonic() - started < 5.0:            # >= 1,000 commands a second for 5 s
+            for _ in range(20):
+                text = (f'USE [flood {sent}] KNIFE' if sent % 3 == 0 else
+                        f'FLY{sent} ' + 'X' * (500 if sent % 3 == 1 else 10))
+                flood_pub.publish(String(data=text))
+                texts.add(echo(text))
+                sent += 1
+            time.sleep(max(0.0, started + sent / 1100 - time.monotonic()))
+        rate = sent / (time.monotonic() - started)
     assert rate >= 1000, rate
 
     def settled():

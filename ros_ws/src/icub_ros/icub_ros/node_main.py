@@ -97,8 +97,8 @@ def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 
         realtime_path: bool = False) -> int:
     """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status.
     `executor` is the node's default kind (executor_kind). A node on the control path
-    (`realtime_path`) takes real-time priority once built when ICUB_ROS_REALTIME_PRIORITY asks
-    for it and the machine permits it (icub_ros.realtime)."""
+    (`realtime_path`) takes real-time priority once built where the machine permits it, unless
+    ICUB_ROS_REALTIME_PRIORITY=0 (icub_ros.realtime)."""
     stop = StopRequest()
     stop.install()  # before the node is built: a Ctrl-C during a slow start is a clean stop too
     transport.use_graph_profile()  # read by Fast DDS when rclpy.init makes the participant

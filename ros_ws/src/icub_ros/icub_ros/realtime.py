@@ -13,11 +13,13 @@ starts (the bridge's render workers) leave it again themselves (icub_sim.render_
 Where it is not permitted (no CAP_SYS_NICE, RLIMIT_RTPRIO 0: an ordinary user by default), the
 node runs at normal priority and says so once.
 
-It is asked for, not the default (ICUB_ROS_REALTIME_PRIORITY=40): with it on, a network killed and
-restarted heard the detector's features at a trickle or not at all in the supervision tests (CI,
-and 1 of 2 trial runs under load; 0 of 2 without it; the cause is not found), and in another CI run
-with it the network, taking a flood of commands first, starved the test's own ordinary publisher
-(docs/architecture.md).
+It is the default (SUGGESTED_PRIORITY, 40; ICUB_ROS_REALTIME_PRIORITY picks another, 0 turns it off).
+It was only asked for until 20 Dec: with it on, a network killed and restarted heard the
+detector's features at a trickle. The cause was Fast DDS's 512 KiB shared-memory segment, which a
+killed reader could leave with no room in one piece for a camera frame, at any priority
+(icub_ros.transport, mended by the graph's profile). What is left is a flood: a real-time node
+whose work grows with its input takes the cores first, so ordinary processes beside it (a test's
+own flooding publisher) run slower while it lasts (docs/architecture.md).
 """
 from __future__ import annotations
 
@@ -36,10 +38,11 @@ class PriorityError(ValueError):
 
 
 def wanted_priority() -> int:
-    """The priority asked for: ICUB_ROS_REALTIME_PRIORITY when set, else 0 (none)."""
+    """The priority asked for: ICUB_ROS_REALTIME_PRIORITY when set, else SUGGESTED_PRIORITY;
+    0 is none."""
     text = os.environ.get(PRIORITY_VARIABLE, '').strip()
     if not text:
-        return 0
+        return SUGGESTED_PRIORITY
     try:
         priority = int(text)
     except ValueError:
@@ -57,7 +60,7 @@ def threads_of_this_process() -> list[int]:
 def enter_realtime(priority: int) -> str:
     """Put every thread of this process in SCHED_FIFO at `priority`; one line saying what happened."""
     if priority == 0:
-        return f'normal priority ({PRIORITY_VARIABLE} unset or 0)'
+        return f'normal priority ({PRIORITY_VARIABLE}=0)'
     threads = threads_of_this_process()
     try:
         for tid in threads:
