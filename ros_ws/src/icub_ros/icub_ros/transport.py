@@ -1,14 +1,14 @@
 """The graph's DDS transport profile: shared memory with room for camera frames.
 
 Fast DDS's shared-memory transport gives each participant one 512 KiB segment for every
-message it sends. A 320x240 camera frame takes 230 KB of it, so two fit. When a reader of the
-same participant's small messages is killed (SIGKILL, as the supervision tests and a crash
-do), buffers it held stay referenced, scattered through the segment; Fast DDS frees buffers
-only until the *total* free space is enough, so the segment can be left with room in bytes
-but no piece a frame fits in. Then every frame fails to be sent, through shared memory, to
-every reader, for as long as that lasts, while the joint states still fit and flow: the
-detector falls silent. docs/architecture.md has the measurements. An 8 MiB segment
-(config/fastdds.xml) holds thirty frames: a few stuck buffers cannot split it so.
+message it sends. A 320x240 camera frame takes 230 KB of it, so two fit. After a reader of the
+same participant's joint states is killed (SIGKILL, as the supervision tests and a crash do),
+the frames can stop reaching every reader for seconds while the joint states still flow: the
+detector falls silent (measured: docs/architecture.md). Most likely, from Fast DDS's source:
+buffers the dead reader was sent stay referenced, scattered through the segment, and Fast DDS
+frees buffers only until the *total* free space is enough, so the segment is left with room in
+bytes and none in one piece a frame fits in. An 8 MiB segment (config/fastdds.xml) holds thirty
+frames, and with it the stall was not seen again.
 
 Pure: the choice of profile is made on an environment mapping, before rclpy.init.
 """
