@@ -3,10 +3,12 @@
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export PATH="$ROOT/.venv/bin:$PATH"
-# Fast DDS's shared memory with room for camera frames (docs/architecture.md, "Shared memory:
-# a segment with room"); a profile the user named is kept. The nodes choose it themselves too
-# (icub_ros.transport); this is for every other process: the recorder, the tests' clients.
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE-$ROOT/config/fastdds.xml}"
+# Under LOCALHOST, Fast DDS's shared memory with room for camera frames (docs/architecture.md,
+# "Shared memory: a segment with room"); a profile the user named is kept. The nodes choose it
+# themselves too (icub_ros.transport); this is for every other process: the recorder, the tests.
+if [[ "$ROS_AUTOMATIC_DISCOVERY_RANGE" == LOCALHOST ]]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE-$ROOT/config/fastdds.xml}"
+fi
 export PYTHONUNBUFFERED=1
 
 # Every script answers -h/--help from its own header comment, before any setup or start.

@@ -7,7 +7,7 @@ import sys
 
 from rosgraph import ROOT
 
-from icub_ros.transport import PROFILE_VARIABLE, use_graph_profile
+from icub_ros.transport import PROFILE_VARIABLE, RANGE_VARIABLE, graph_profile, use_graph_profile
 
 SEGMENT_BYTES = 8 * 1024 * 1024
 # A participant made, then the sizes of the shared-memory files its process maps.
@@ -26,15 +26,24 @@ print(max(sizes, default=0))
 """
 
 
-def test_the_graph_profile_is_chosen_unless_the_user_named_one():
-    environ = {}
+def test_the_graph_profile_is_chosen_under_localhost_unless_the_user_named_one():
+    environ = {RANGE_VARIABLE: 'LOCALHOST'}
     chosen = use_graph_profile(environ)
     assert environ[PROFILE_VARIABLE] == chosen and chosen.endswith('config/fastdds.xml')
     assert os.path.exists(chosen)
-    mine = {PROFILE_VARIABLE: '/home/me/my_profile.xml'}
+    mine = {RANGE_VARIABLE: 'LOCALHOST', PROFILE_VARIABLE: '/home/me/my_profile.xml'}
     assert use_graph_profile(mine) == '/home/me/my_profile.xml' and mine[PROFILE_VARIABLE] == '/home/me/my_profile.xml'
-    none = {PROFILE_VARIABLE: ''}  # an empty name is a choice too: no profile
+    none = {RANGE_VARIABLE: 'LOCALHOST', PROFILE_VARIABLE: ''}  # an empty name is a choice too: no profile
     assert use_graph_profile(none) == ''
+
+
+def test_off_localhost_the_users_transports_stand():
+    """Under SUBNET (the two-host test picks UDP alone) the graph's shared memory is not added,
+    and a process that inherited the profile from scripts/env.sh drops it; a user's own stays."""
+    for environ in ({}, {RANGE_VARIABLE: 'SUBNET'}, {RANGE_VARIABLE: 'SUBNET', PROFILE_VARIABLE: graph_profile()}):
+        assert use_graph_profile(environ) == '' and PROFILE_VARIABLE not in environ, environ
+    mine = {RANGE_VARIABLE: 'SUBNET', PROFILE_VARIABLE: '/home/me/my_profile.xml'}
+    assert use_graph_profile(mine) == '/home/me/my_profile.xml'
 
 
 def largest_segment(profile: str | None) -> int:

@@ -12,13 +12,14 @@ import rclpy
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from . import qos
+from . import qos, transport
 
 
 @contextlib.contextmanager
 def client_node(name: str, ros_args=()):
     """A short-lived rclpy node for a command-line client, shut down however it ends.
     ros_args: the command line, whose --ros-args part (remapping, __ns) applies to it."""
+    transport.use_graph_profile()
     rclpy.init(args=[name, *ros_args])
     node = Node(name)
     try:

@@ -10,6 +10,12 @@ frees buffers only until the *total* free space is enough, so the segment is lef
 bytes and none in one piece a frame fits in. An 8 MiB segment (config/fastdds.xml) holds thirty
 frames, and with it the stall was not seen again.
 
+Only under the LOCALHOST discovery range, the graph's default: there rmw_fastrtps puts shared
+memory in every participant whatever the user's transport settings say, and the profile only
+gives it room. Under any other range the user's choice of transports stands (the two-host test
+picks UDP alone with FASTDDS_BUILTIN_TRANSPORTS), so the profile is not added there, and a
+process that inherited it (scripts/env.sh) and left LOCALHOST drops it.
+
 Pure: the choice of profile is made on an environment mapping, before rclpy.init.
 """
 from __future__ import annotations
@@ -20,12 +26,22 @@ from collections.abc import MutableMapping
 from .paths import share_file
 
 PROFILE_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+RANGE_VARIABLE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 PROFILE = 'config/fastdds.xml'
 
 
+def graph_profile() -> str:
+    return str(share_file('icub_ros', PROFILE))
+
+
 def use_graph_profile(environ: MutableMapping[str, str] = os.environ) -> str:
-    """Point Fast DDS at the graph's profile unless the user named one (even an empty one:
-    that is a choice too); the profile in force, '' for none."""
-    if PROFILE_VARIABLE not in environ:
-        environ[PROFILE_VARIABLE] = str(share_file('icub_ros', PROFILE))
-    return environ[PROFILE_VARIABLE]
+    """Point Fast DDS at the graph's profile under LOCALHOST discovery unless the user named a
+    profile (even an empty name: that is a choice too); off LOCALHOST, no graph profile. Returns
+    the profile in force, '' for none."""
+    ours = graph_profile()
+    local = environ.get(RANGE_VARIABLE, '').strip().upper() == 'LOCALHOST'
+    if local and PROFILE_VARIABLE not in environ:
+        environ[PROFILE_VARIABLE] = ours
+    elif not local and environ.get(PROFILE_VARIABLE) == ours:
+        del environ[PROFILE_VARIABLE]
+    return environ.get(PROFILE_VARIABLE, '')
