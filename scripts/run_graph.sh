@@ -17,7 +17,7 @@
 #   --sim-time       every node on the bridge's /clock (use_sim_time:=true)
 # Environment: GRAPH_LOG_DIR (logs, default out/logs), GRAPH_READY_FILE (touched once up).
 # The bridge and the network run at real-time priority (SCHED_FIFO 40) where the machine permits
-# it; ICUB_ROS_REALTIME_PRIORITY=N picks another, 0 none (docs/architecture.md).
+# it, on one machine (LOCALHOST discovery); ICUB_ROS_REALTIME_PRIORITY=N picks another, 0 none.
 set -euo pipefail
 for arg in "$@"; do  # --help before any setup or start
   if [[ "$arg" == -h || "$arg" == --help ]]; then sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0; fi

@@ -114,8 +114,9 @@ def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, wo
 
 
 def test_the_control_path_runs_at_real_time_priority_unless_told_not_to(live, ros_env, tmp_path):
-    """By default the bridge and the network run SCHED_FIFO 40 where the machine permits it (the
-    live graph), every other node ordinary and the bridge's render worker too; with
+    """By default on one machine (LOCALHOST discovery, as the tests run) the bridge and the
+    network run SCHED_FIFO 40 where the machine permits it (the live graph), every other node
+    ordinary and the bridge's render worker too; with
     ICUB_ROS_REALTIME_PRIORITY=0 (in a namespace of their own, beside the live graph) the bridge
     and the network run ordinary and say so (icub_ros.realtime)."""
     permitted = realtime_permitted()
@@ -139,7 +140,7 @@ def test_the_control_path_runs_at_real_time_priority_unless_told_not_to(live, ro
     asked = [NodeProcess('icub_bridge', env, args, tmp_path),
              NodeProcess('grounding_net', env, [*args, '-p', f'checkpoint:={default_checkpoint()}'], tmp_path)]
     try:
-        said = f'normal priority ({PRIORITY_VARIABLE}=0)'
+        said = f'normal priority ({PRIORITY_VARIABLE}=0'
         assert wait_for(lambda: all(said in p.log() for p in asked), 60), [p.log() for p in asked]
         for process in asked:
             policies = set(thread_policies(process.pid).values())

@@ -45,10 +45,20 @@ def run_child(priority: int, as_nobody: bool = False) -> tuple[str, list[tuple[i
     return out[0], [tuple(map(int, line.split())) for line in out[1:]]
 
 
-def test_priority_40_unless_the_variable_names_another_or_0(monkeypatch):
+def test_priority_40_on_one_machine_unless_the_variable_names_another_or_0(monkeypatch):
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     monkeypatch.delenv(PRIORITY_VARIABLE, raising=False)
     assert wanted_priority() == SUGGESTED_PRIORITY == 40
     monkeypatch.setenv(PRIORITY_VARIABLE, '')
+    assert wanted_priority() == 40
+    # Across machines none unless asked for (the two-host test failed in CI with it).
+    monkeypatch.delenv(PRIORITY_VARIABLE)
+    for other in ('SUBNET', 'SYSTEM_DEFAULT'):
+        monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', other)
+        assert wanted_priority() == 0
+    monkeypatch.delenv('ROS_AUTOMATIC_DISCOVERY_RANGE')
+    assert wanted_priority() == 0  # rcl's default range is SUBNET
+    monkeypatch.setenv(PRIORITY_VARIABLE, '40')
     assert wanted_priority() == 40
     monkeypatch.setenv(PRIORITY_VARIABLE, '0')
     assert wanted_priority() == 0
@@ -85,7 +95,7 @@ def test_an_ordinary_user_is_refused_and_no_thread_is_left_half_set():
 
 def test_priority_zero_leaves_the_process_as_it_was():
     message, threads = run_child(0)
-    assert message == 'normal priority (ICUB_ROS_REALTIME_PRIORITY=0)'
+    assert message == 'normal priority (ICUB_ROS_REALTIME_PRIORITY=0, or unset off LOCALHOST discovery)'
     assert threads == [(os.SCHED_OTHER, 0)] * 3
 
 

@@ -13,7 +13,8 @@ starts (the bridge's render workers) leave it again themselves (icub_sim.render_
 Where it is not permitted (no CAP_SYS_NICE, RLIMIT_RTPRIO 0: an ordinary user by default), the
 node runs at normal priority and says so once.
 
-It is the default (SUGGESTED_PRIORITY, 40; ICUB_ROS_REALTIME_PRIORITY picks another, 0 turns it off).
+It is the default on one machine (SUGGESTED_PRIORITY, 40, under LOCALHOST discovery;
+ICUB_ROS_REALTIME_PRIORITY picks another, 0 turns it off), not across machines (wanted_priority).
 It was only asked for until 20 Dec: with it on, a network killed and restarted heard the
 detector's features at a trickle. The cause was Fast DDS's 512 KiB shared-memory segment, which a
 killed reader could leave with no room in one piece for a camera frame, at any priority
@@ -27,6 +28,7 @@ import os
 from pathlib import Path
 
 PRIORITY_VARIABLE = 'ICUB_ROS_REALTIME_PRIORITY'
+RANGE_VARIABLE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 # The one to ask for: above every ordinary thread, below the kernel's own real-time threads
 # (watchdogs at 99), in the middle of the range.
 SUGGESTED_PRIORITY = 40
@@ -38,11 +40,14 @@ class PriorityError(ValueError):
 
 
 def wanted_priority() -> int:
-    """The priority asked for: ICUB_ROS_REALTIME_PRIORITY when set, else SUGGESTED_PRIORITY;
-    0 is none."""
+    """The priority asked for: ICUB_ROS_REALTIME_PRIORITY when set (0 is none); unset,
+    SUGGESTED_PRIORITY for a graph on one machine (LOCALHOST discovery, the scripts' default)
+    and none for one across machines: there a real-time bridge's frames, sent over UDP, reached
+    the detector on the other side too seldom in CI (docs/architecture.md)."""
     text = os.environ.get(PRIORITY_VARIABLE, '').strip()
     if not text:
-        return SUGGESTED_PRIORITY
+        local = os.environ.get(RANGE_VARIABLE, '').strip().upper() == 'LOCALHOST'
+        return SUGGESTED_PRIORITY if local else 0
     try:
         priority = int(text)
     except ValueError:
@@ -60,7 +65,7 @@ def threads_of_this_process() -> list[int]:
 def enter_realtime(priority: int) -> str:
     """Put every thread of this process in SCHED_FIFO at `priority`; one line saying what happened."""
     if priority == 0:
-        return f'normal priority ({PRIORITY_VARIABLE}=0)'
+        return f'normal priority ({PRIORITY_VARIABLE}=0, or unset off LOCALHOST discovery)'
     threads = threads_of_this_process()
     try:
         for tid in threads:
