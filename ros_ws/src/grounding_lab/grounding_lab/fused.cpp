@@ -36,10 +36,45 @@ constexpr int IN_JOINTS = LAYOUT_IN_JOINTS, IN_STATE = LAYOUT_IN_STATE, OUT_JOIN
 constexpr int OP = LAYOUT_OUT_PADDED, MP = LAYOUT_JOINTS_PADDED;     // padded outputs, padded motor outputs
 static_assert(OP >= N_OUT && MP >= J, "padded sizes must hold the layout");
 
+// The portable build (fused.py's default) gives the same bits on every x86-64 CPU: no
+// -ffast-math and no FMA contraction (-ffp-contract=off), so every sum keeps its written
+// order whatever vector width -march allows; no reduction the compiler may reorder
+// (REDUCE below); and no libm call, because glibc picks exp's and pow's code by the CPU
+// (an FMA variant where the CPU has FMA), which moves the last bit.
+#ifdef FUSED_PORTABLE
+#define REDUCE(...)
+// exp(x) for |x| <= 50 in double: x = k ln2 + r with |r| <= ln2 / 2 (Cody-Waite, ln2 in two
+// parts so k ln2 is exact), a degree-13 Taylor polynomial of e^r (error below 1e-16
+// relative), then the exact scaling by 2^k. Only +, * and ldexp: the same bits everywhere.
+inline double portable_exp(double x) {
+  const double k = std::floor(x * 1.4426950408889634 + 0.5);
+  const double r = (x - k * 6.93147180369123816490e-01) - k * 1.90821492927058770002e-10;
+  double p = 1.0 / 6227020800.0;                      // 1/13!
+  const double inv_fact[] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
+                             1.0 / 40320.0, 1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0,
+                             1.0 / 6.0, 0.5, 1.0, 1.0};
+  for (double c : inv_fact) p = p * r + c;
+  return std::ldexp(p, int(k));
+}
+template <typename F> inline F exp_of(F x) { return F(portable_exp(double(x))); }
+// beta^n by repeated squaring: the same bits everywhere, unlike libm's pow.
+inline double power(double beta, int n) {
+  double result = 1.0;
+  for (; n > 0; n >>= 1, beta *= beta)
+    if (n & 1) result *= beta;
+  return result;
+}
+#else
+#define PRAGMA(text) _Pragma(#text)
+#define REDUCE(...) PRAGMA(omp simd reduction(+ : __VA_ARGS__))
+template <typename F> inline F exp_of(F x) { return std::exp(x); }
+inline double power(double beta, int n) { return std::pow(beta, n); }
+#endif
+
 template <typename F> inline F logistic(F x) {
   // Saturated anyway beyond +-50; the clamp keeps exp finite under -ffast-math.
   x = std::min(std::max(x, F(-50)), F(50));
-  return F(1) / (F(1) + std::exp(-x));
+  return F(1) / (F(1) + exp_of(-x));
 }
 
 struct Shared {          // read-only inputs, the same layout for float and double
@@ -205,7 +240,7 @@ void epoch(const Shared &s, const Arrays<F> &a, int k, Net<F, HP> &net, bool gra
       const F *y = &net.y[tn * OP], *d = &net.target[tn * OP], *mk = &net.mask[size_t(n) * OP];
       F *dz = &net.dz[tn * OP];
       F sq = 0, sqm = 0;
-#pragma omp simd reduction(+ : sq, sqm)
+      REDUCE(sq, sqm)
       for (int o = 0; o < OP; ++o) {
         const F e = (y[o] - d[o]) * mk[o];
         const bool is_motor = o >= OUT_JOINTS && o < OUT_JOINTS + J;
@@ -347,7 +382,7 @@ void update(const Shared &s, int k, Net<F, HP> &net, int epoch_index) {
       continue;
     }
     const F b1 = F(s.beta1), b2 = F(s.beta2), eps = F(s.eps);
-    const F c1 = F(1) / F(1 - std::pow(s.beta1, epoch_index + 1)), c2 = F(1) / F(1 - std::pow(s.beta2, epoch_index + 1));
+    const F c1 = F(1) / F(1 - power(s.beta1, epoch_index + 1)), c2 = F(1) / F(1 - power(s.beta2, epoch_index + 1));
 #pragma omp simd
     for (size_t i = 0; i < len; ++i) {
       mp[i] = b1 * mp[i] + (F(1) - b1) * gp[i];

@@ -6,8 +6,17 @@ and activations stay in the L1/L2 cache (docs/network.md has the measured gain).
 differ in their sequences (each reads its own slice of the pattern arrays), learning rate,
 momentum and stopping thresholds: folds, null models and grid points train as one batch.
 
+Two builds (docs/network.md, "Portable results"):
+
+- `portable`, the default: no -ffast-math, no FMA contraction, no reordered reductions and no
+  libm call in the arithmetic, for the generic x86-64 target. The same inputs give the same
+  bits on every x86-64 CPU, so results/ reproduces to the number on another machine.
+- `native`: -march=native -ffast-math, faster (scripts/bench_train.sh prints both), but the
+  compiler may reorder sums differently on each CPU. Chosen with GROUNDING_LAB_BUILD=native
+  (the scripts' --fast).
+
 The library is built on first use into ~/.cache/grounding_lab (or $GROUNDING_LAB_CACHE), keyed
-by the source, the flags and the CPU, and scripts/setup.sh builds it ahead:
+by the source, the flags and (native build) the CPU, and scripts/setup.sh builds it ahead:
 
     python -m grounding_lab.fused      # build (if needed) and print the library's path
 """
@@ -24,12 +33,35 @@ from pathlib import Path
 import numpy as np
 
 SOURCE = Path(__file__).with_name("fused.cpp")
-FLAGS = ["-O3", "-march=native", "-ffast-math", "-fopenmp", "-shared", "-fPIC", "-std=c++17"]
+COMMON_FLAGS = ["-O3", "-fopenmp", "-shared", "-fPIC", "-std=c++17"]
+BUILD_FLAGS = {
+    "portable": ["-march=x86-64", "-mtune=generic", "-ffp-contract=off", "-fno-fast-math", "-DFUSED_PORTABLE"],
+    "native": ["-march=native", "-ffast-math"],
+}
+DEFAULT_BUILD = "portable"
+BUILD_VARIABLE = "GROUNDING_LAB_BUILD"
 ABI = 2
 
 
 class FusedUnavailable(RuntimeError):
     """No C++ compiler, or the build failed: the torch trainer (bptt.py) is used instead."""
+
+
+def build_name(name=None):
+    """The build training uses: `name`, else $GROUNDING_LAB_BUILD, else portable."""
+    name = name or os.environ.get(BUILD_VARIABLE) or DEFAULT_BUILD
+    if name not in BUILD_FLAGS:
+        raise FusedUnavailable(f"{BUILD_VARIABLE}={name!r} is not a build: use one of {', '.join(BUILD_FLAGS)}")
+    return name
+
+
+def flags(name=None, march=None):
+    """The compiler flags of a build; `march` replaces the portable build's target (the test
+    builds x86-64-v2 and x86-64-v3 to show that the target does not move the result)."""
+    build_flags = list(BUILD_FLAGS[build_name(name)])
+    if march is not None:
+        build_flags = [f"-march={march}" if f.startswith("-march=") else f for f in build_flags]
+    return COMMON_FLAGS + build_flags
 
 
 def _cpu_signature():
@@ -52,17 +84,19 @@ def layout_flags(layout=None):
     return [f"-DLAYOUT_{k}={v}" for k, v in sizes.items()]
 
 
-def library_path(layout=None):
-    flags = FLAGS + layout_flags(layout)
-    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(flags).encode() + _cpu_signature().encode()).hexdigest()[:16]
+def library_path(layout=None, name=None, march=None):
+    all_flags = flags(name, march) + layout_flags(layout)
+    # Only the native build depends on the CPU it is compiled on.
+    cpu = _cpu_signature() if build_name(name) == "native" else ""
+    key = hashlib.sha256(SOURCE.read_bytes() + " ".join(all_flags).encode() + cpu.encode()).hexdigest()[:16]
     cache = Path(os.environ.get("GROUNDING_LAB_CACHE", Path.home() / ".cache" / "grounding_lab"))
-    return cache / f"fused-{key}.so"
+    return cache / f"fused-{build_name(name)}-{key}.so"
 
 
-def build(layout=None):
-    """Compile fused.cpp for this layout unless a build for this source, these flags and
-    this CPU exists (one library per lexicon layout)."""
-    path = library_path(layout)
+def build(layout=None, name=None, march=None):
+    """Compile fused.cpp for this layout and build unless a library for this source, these
+    flags (and, native, this CPU) exists (one library per lexicon layout and build)."""
+    path = library_path(layout, name, march)
     if path.is_file():
         return path
     compiler = os.environ.get("CXX", "g++")
@@ -71,7 +105,7 @@ def build(layout=None):
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".so", delete=False) as tmp:
         tmp_path = Path(tmp.name)
-    r = subprocess.run([compiler, *FLAGS, *layout_flags(layout), "-o", str(tmp_path), str(SOURCE)],
+    r = subprocess.run([compiler, *flags(name, march), *layout_flags(layout), "-o", str(tmp_path), str(SOURCE)],
                        capture_output=True, text=True)
     if r.returncode != 0:
         tmp_path.unlink(missing_ok=True)
@@ -83,10 +117,10 @@ def build(layout=None):
 _libs = {}
 
 
-def library(layout=None):
-    path = library_path(layout)
+def library(layout=None, name=None, march=None):
+    path = library_path(layout, name, march)
     if path not in _libs:
-        lib = ctypes.CDLL(str(build(layout)))
+        lib = ctypes.CDLL(str(build(layout, name, march)))
         if lib.fused_abi_version() != ABI:
             raise FusedUnavailable(f"{path} has ABI {lib.fused_abi_version()}, expected {ABI}")
         lay = layout
@@ -100,9 +134,9 @@ def library(layout=None):
     return _libs[path]
 
 
-def available(layout=None):
+def available(layout=None, name=None):
     try:
-        library(layout)
+        library(layout, name)
         return True
     except (FusedUnavailable, OSError):
         return False
@@ -135,8 +169,10 @@ class Batch:
     """
 
     def __init__(self, w_in, w_out, statics, joints, targets, mask, seq_start, seq_count, config,
-                 learning_rate, momentum, mse_threshold, motor_threshold, max_epochs, curve_every, layout=None):
+                 learning_rate, momentum, mse_threshold, motor_threshold, max_epochs, curve_every, layout=None,
+                 build=None, march=None):
         self.layout = layout
+        self.build, self.march = build_name(build), march
         self.dtype = np.dtype(w_in.dtype)
         if self.dtype not in (np.float32, np.float64):
             raise ValueError(f"fused trainer runs float32 or float64, not {self.dtype}")
@@ -177,7 +213,7 @@ class Batch:
         only evaluates). Returns the number of epochs advanced."""
         end = min(self.epoch + epochs, self.max_epochs + 1)
         self.shared.epoch_begin, self.shared.epoch_end = self.epoch, end
-        lib = library(self.layout)
+        lib = library(self.layout, self.build, self.march)
         fn = lib.fused_train_f32 if self.dtype == np.float32 else lib.fused_train_f64
         fn(ctypes.byref(self.shared), _ptr(self.statics), _ptr(self.joints), _ptr(self.targets), _ptr(self.mask),
            _ptr(self.w_in), _ptr(self.w_out), _ptr(self.m_in), _ptr(self.m_out), _ptr(self.v_in), _ptr(self.v_out),
@@ -198,7 +234,7 @@ class Batch:
 
 def main(argv=None):
     try:
-        print(build())
+        print(build(name=(argv or sys.argv[1:] or [None])[0]))
     except FusedUnavailable as err:
         print(f"fused: {err}", file=sys.stderr)
         return 1

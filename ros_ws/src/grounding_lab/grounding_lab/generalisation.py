@@ -53,10 +53,11 @@ def pin_fused_libraries():
         return
     built, first_build = {}, fused.library
 
-    def library(layout=None):
-        key = None if layout is None else (layout.n_in, layout.n_out, layout.in_joints.start, layout.n_joint)
+    def library(layout=None, name=None, march=None):
+        shape = None if layout is None else (layout.n_in, layout.n_out, layout.in_joints.start, layout.n_joint)
+        key = (shape, fused.build_name(name), march)
         if key not in built:
-            built[key] = first_build(layout)
+            built[key] = first_build(layout, name, march)
         return built[key]
     library.pinned = True
     fused.library = library
