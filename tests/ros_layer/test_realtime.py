@@ -1,8 +1,10 @@
 """Real-time priority for the control path (icub_ros.realtime), without a ROS graph."""
 import os
 import shutil
+import stat
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -35,13 +37,42 @@ AS_NOBODY = ['setpriv', '--reuid=65534', '--regid=65534', '--clear-groups', '--i
 SYSTEM_PYTHON = Path('/usr/bin/python3')
 
 
+def readable_by_others(path: Path) -> bool:
+    """Whether a user with none of path's owners' rights can read it (every folder above it
+    searchable by others, the file itself readable)."""
+    path = path.resolve()
+    if not path.stat().st_mode & stat.S_IROTH:
+        return False
+    return all(parent.stat().st_mode & stat.S_IXOTH for parent in path.parents)
+
+
+def copy_for_nobody(tmp_dir: Path) -> Path:
+    """icub_ros's realtime module (all the child imports) copied where nobody can read it: the
+    checkout may lie under a folder that only its owner can enter (a mktemp -d clone, 0700)."""
+    package = tmp_dir / 'icub_ros'
+    package.mkdir(parents=True)
+    for name in ('__init__.py', 'realtime.py'):
+        shutil.copy(ROOT / 'ros_ws/src/icub_ros/icub_ros' / name, package / name)
+        (package / name).chmod(0o644)
+    for folder in (tmp_dir, package):
+        folder.chmod(0o755)
+    return tmp_dir
+
+
 def run_child(priority: int, as_nobody: bool = False) -> tuple[str, list[tuple[int, int]]]:
     if as_nobody:
-        code = f'import sys; sys.path.insert(0, {str(ROOT / "ros_ws/src/icub_ros")!r})\n' + CHILD
-        command = [*AS_NOBODY, str(SYSTEM_PYTHON), '-I', '-c', code, str(priority)]
+        with tempfile.TemporaryDirectory(prefix='icub-realtime-', dir='/tmp') as tmp:
+            where = copy_for_nobody(Path(tmp))
+            if not readable_by_others(where / 'icub_ros' / 'realtime.py'):
+                pytest.skip(f'user nobody cannot read {where}, where the child\'s code was copied')
+            code = f'import sys; sys.path.insert(0, {str(where)!r})\n' + CHILD
+            command = [*AS_NOBODY, str(SYSTEM_PYTHON), '-I', '-c', code, str(priority)]
+            done = subprocess.run(command, capture_output=True, text=True, timeout=30, cwd='/')
     else:
-        command = [sys.executable, '-c', CHILD, str(priority)]
-    out = subprocess.run(command, capture_output=True, text=True, check=True, timeout=30).stdout.splitlines()
+        done = subprocess.run([sys.executable, '-c', CHILD, str(priority)], capture_output=True, text=True,
+                              timeout=30)
+    assert done.returncode == 0, done.stderr
+    out = done.stdout.splitlines()
     return out[0], [tuple(map(int, line.split())) for line in out[1:]]
 
 
