@@ -1,4 +1,4 @@
-"""Dynamic time warping as DESIGN.md fixes it.
+"""Dynamic time warping, the one definition used offline and live (docs/network.md, Evaluation).
 
 distance(a, b) = dtaidistance.dtw_ndim.distance_fast on float64 (T, 7) arrays: the square
 root of the sum, along the best warping path (steps (1,0), (0,1), (1,1), no window), of the
