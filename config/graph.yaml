@@ -1,6 +1,6 @@
 # The graph's one configuration: every setting more than one node (or a node and the system
 # tests) must agree on. Every node is started with --params-file on this file
-# (scripts/run_graph.sh, scripts/demo.sh, the benchmarks, tests/livegraph.py), and
+# (icub_graph.launch: scripts/run_graph.sh, the demo, the benchmarks, the graph tests), and
 # tests/ros_layer/test_graph_config.py fails if a key here is not a parameter the node declares.
 # A user's own file can be layered on top: scripts/run_graph.sh --params-file mine.yaml.
 # Node sections are /**/<node>, so they reach the nodes in any namespace (__ns:=/robot1).
@@ -16,10 +16,8 @@
 
 /**/icub_bridge:
   ros__parameters:
-    # The arm reaches each set-point in two thirds of a network step (grounding_net's
-    # step_period) and settles in the last third, so the joints the next step reads are the
-    # set-point, as the network's own output was when it was trained closed loop.
-    arm_move_time: 0.2
+    # arm_move_time is not set here: the harness gives the bridge two thirds of the network's
+    # step period in force (icub_graph.timing; scripts/run_graph.sh --step-period).
     camera_rate: 15.0          # 30.0 with render_workers: 2 where two free cores allow it (docs/world_and_bridge.md)
     renderer: egl
     render_workers: 1
@@ -27,6 +25,6 @@
 
 /**/grounding_net:
   ros__parameters:
-    step_period: 0.3
+    # step_period: its one home is the network's runner (grounding_net.runner.RunnerConfig, 0.3 s).
     joint_timeout: 1.0
     feature_timeout: 2.0

@@ -6,7 +6,7 @@
 The EGL renderer shades differently from the TinyRenderer the detector's shape model was
 calibrated on (data/perception/shape_model.json), so a switch of renderer is only allowed
 while the detector stays exact on its frames. This runs the perception benchmark's own
-feature test (head_tracker.bench.features_benchmark: every lexicon tool at seeded random
+feature test (icub_tools.perception_bench.features_benchmark: every lexicon tool at seeded random
 placements, a gaze shift to it, the arm raised over the table in some) once per renderer,
 with the same seed, the same shape model and the same placements. Prints one JSON line.
 --save-renders writes render_<renderer>.png of the same scene (the forearm and hand in view,
@@ -25,9 +25,9 @@ ARM_IN_VIEW = (-0.6, 0.5, 0.5, 1.5, 0.0, 0.0, 0.0)  # forearm and hand over the 
 def detector_rates(renderer, options):
     import numpy as np
 
-    from head_tracker.bench import TimedDetector, features_benchmark
     from icub_sim.robot import quiet_stdio
     from icub_sim.world import TABLE_TOP_Z, World
+    from icub_tools.perception_bench import TimedDetector, features_benchmark
     from object_detector.calibrate import DEFAULT_MODEL_PATH
     from object_detector.detector import ObjectDetector
     from object_detector.shape_model import ShapeModel

@@ -23,30 +23,29 @@ MODEL_PARAMS=""
 words=()
 while [[ $# -gt 0 ]]; do
   if [[ "$1" == --view ]]; then VIEW=1; elif [[ "$1" == --record ]]; then RECORD=1
-  elif [[ "$1" == --model ]]; then MODEL_PARAMS="${2:?demo: --model needs a params file}"; shift
+  elif [[ "$1" == --model ]]; then
+    [[ $# -ge 2 ]] || { echo "demo: --model needs a params file (config/many_to_many.yaml)" >&2; exit 2; }
+    MODEL_PARAMS="$2"; shift
   else words+=("$1"); fi
   shift
 done
 [[ -z "$MODEL_PARAMS" || -f "$MODEL_PARAMS" ]] || { echo "demo: no model params file $MODEL_PARAMS" >&2; exit 2; }
-model_args=() dataset_args=()
-if [[ -n "$MODEL_PARAMS" ]]; then
-  model_args=(--model "$MODEL_PARAMS")
-  dataset_args=(--dataset "$(grep -E '^\s+dataset:' "$MODEL_PARAMS" | awk '{print $2}')")
-fi
+model_args=()
+[[ -n "$MODEL_PARAMS" ]] && model_args=(--model "$MODEL_PARAMS")
 set -- "${words[@]}"
 pairs=()
 if [[ $# -ge 1 ]]; then pairs+=("$1=${2:-}"); fi
 
 bash "$ROOT/scripts/setup.sh"
 # The command's words and the tool are checked against the lexicon before anything starts.
-"$ROOT/.venv/bin/python" -m grounding_net.demo --check "${dataset_args[@]}" "${pairs[@]}"
-CHECKPOINT=""
-[[ -z "$MODEL_PARAMS" ]] && CHECKPOINT="$(bash "$ROOT/scripts/ensure_model.sh" | tail -n 1)"
+"$ROOT/.venv/bin/python" -m icub_tools.demo --check "${model_args[@]}" "${pairs[@]}"
+# A checkpoint that fits the model's lexicon (trained here if none does), before the graph's wait.
+CHECKPOINT="$("$ROOT/.venv/bin/python" -m icub_graph.model ensure "${model_args[@]}" | tail -n 1)"
 mkdir -p "$OUT" "$LOG_DIR"
 
 ready="$(mktemp -u)"
 GRAPH_READY_FILE="$ready" GRAPH_LOG_DIR="$LOG_DIR" \
-  bash "$ROOT/scripts/run_graph.sh" ${CHECKPOINT:+--checkpoint "$CHECKPOINT"} "${model_args[@]}" \
+  bash "$ROOT/scripts/run_graph.sh" --no-setup --checkpoint "$CHECKPOINT" "${model_args[@]}" \
   >"$LOG_DIR/run_graph.log" 2>&1 &
 GRAPH_PID=$!
 stop_graph() {
@@ -91,7 +90,7 @@ if [[ $RECORD == 1 ]]; then
   echo "demo: recording each command to $OUT/recordings/"
 fi
 echo "demo: graph up; commands:"
-"$ROOT/.venv/bin/python" -m grounding_net.demo --out "$OUT" "${dataset_args[@]}" "${pairs[@]}"
+"$ROOT/.venv/bin/python" -m icub_tools.demo --out "$OUT" "${model_args[@]}" "${pairs[@]}"
 echo "demo: pictures in $OUT"
 if [[ $RECORD == 1 ]]; then
   sleep 1  # the last command's tail (the arm going home) goes into its file

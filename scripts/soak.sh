@@ -11,7 +11,7 @@ for arg in "$@"; do  # --help before any setup or start
 done
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 bash "$ROOT/scripts/setup.sh" >&2
-bash "$ROOT/scripts/ensure_model.sh" >/dev/null
+"$ROOT/.venv/bin/python" -m icub_graph.model ensure >/dev/null
 export ROS_DOMAIN_ID="${SOAK_DOMAIN_ID:-97}"
 cd "$ROOT"
-exec "$ROOT/.venv/bin/python" -m grounding_net.soak "$@"
+exec "$ROOT/.venv/bin/python" -m icub_tools.soak "$@"

@@ -1,24 +1,28 @@
-"""The whole graph (bridge, detector, tracker, network) as processes, and a user talking to it."""
+"""The whole graph (bridge, detector, tracker, network) as processes, and a user talking to it,
+both the graph harness's (icub_graph): the nodes started as run_graph.sh starts them (without
+restarts: a test that kills a node means it), the user its one client."""
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
 
 import numpy as np
-from rosgraph import ROOT, GraphClient, NodeProcess, wait_for
+from rosgraph import ROOT, wait_for
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32MultiArray, String
+from std_msgs.msg import String
 
-from icub_ros.graph import NODES, node_params, params_file
+from icub_graph.client import GraphClient
+from icub_graph.launch import GraphConfig
+from icub_graph.supervisor import Supervisor
+from icub_ros.graph import NODES
 from icub_ros.qos import COMMAND as RELIABLE
 from icub_ros.qos import SENSOR_SUBSCRIBER
 from icub_ros.qos import STATUS as STATUS_QOS
 from icub_sim.robot import ARM_JOINTS
 
 # The graph's own configuration, as scripts/run_graph.sh uses it.
-STEP_PERIOD = node_params('grounding_net')['step_period']
+STEP_PERIOD = GraphConfig().step_period_in_force()
 
 
 def default_checkpoint() -> Path:
@@ -26,24 +30,24 @@ def default_checkpoint() -> Path:
 
 
 class LiveGraph:
-    """Starts the four nodes with config/graph.yaml (in `namespace`, if given) and a client
-    in the same namespace; `say()` sends a command and returns its statuses."""
+    """Starts the four nodes (in `namespace`, if given) and a client in the same namespace;
+    `say()` sends a command and returns its statuses."""
 
-    def __init__(self, env: dict, checkpoint: Path, log_dir: Path, namespace: str = '', extra_args=None):
-        common = ['--ros-args', '--params-file', str(params_file())]
-        if namespace:
-            common += ['-r', f'__ns:={namespace}']
-        extra = {'grounding_net': ['-p', f'checkpoint:={checkpoint}'], **(extra_args or {})}
-        self.processes = [NodeProcess(name, env, common + extra.get(name, []), log_dir) for name in NODES]
+    def __init__(self, env: dict, checkpoint: Path, log_dir: Path, namespace: str = '', extra_args=None,
+                 model_params: str | Path = ''):
+        config = GraphConfig(checkpoint=str(checkpoint), model_params=model_params, namespace=namespace,
+                             extra=extra_args or {})
+        self.graph = Supervisor(config, env, log_dir, max_restarts=None, say=lambda line: None)
+        self.graph.start()
+        self.processes = list(self.graph.processes.values())
         self.namespace = namespace.rstrip('/')
-        self.client = GraphClient('live_graph_test')
+        self.client = GraphClient('live_graph_test', namespace=self.namespace)
         self.statuses = self.client.collect(String, self.topic('grounding/status'), STATUS_QOS)
         self.words = self.client.collect(String, self.topic('grounding/words'), RELIABLE)
-        self.features = self.client.collect(Float32MultiArray, self.topic('object_detector/features'), RELIABLE)
+        self.features = self.client.features
         self.joints = self.client.collect(JointState, self.topic('icub/joint_states'), SENSOR_SUBSCRIBER, keep=200)
         self.setpoints = self.client.collect(JointState, self.topic('icub/right_arm/command'), RELIABLE)
-        self.say_pub = self.client.publisher(String, self.topic('grounding/command'), RELIABLE)
-        self.place_pub = self.client.publisher(String, self.topic('sim/object'), RELIABLE)
+        self.say_pub, self.place_pub = self.client.command_pub, self.client.place_pub
 
     def topic(self, relative: str) -> str:
         """The absolute name of one of the graph's topics in this graph's namespace."""
@@ -54,11 +58,10 @@ class LiveGraph:
         # Node names come before the nodes' own readers are discovered: wait for the readers
         # of the detector's features (network + this test) and of the joint states (detector,
         # tracker, network, this test), or the first command meets a network that saw nothing.
-        wired = lambda: (set(NODES) <= set(node.get_node_names()) and self.joints
+        wired = lambda: (set(NODES) <= set(node.get_node_names()) and self.joints  # noqa: E731
                          and node.count_subscribers(self.topic('object_detector/features')) >= 2
                          and node.count_subscribers(self.topic('icub/joint_states')) >= 4)
-        ready = lambda: any(json.loads(m.data)['state'] == 'ready' for _, m in list(self.statuses))
-        if not wait_for(lambda: wired() and ready(), timeout):
+        if not wait_for(lambda: wired() and self.client.wait_ready(0), timeout):
             raise RuntimeError('graph did not come up:\n' + self.logs())
         for publisher in (self.say_pub, self.place_pub):
             assert self.client.wait_for_subscriber(publisher, 30)
@@ -68,51 +71,33 @@ class LiveGraph:
             assert self.client.wait_for_publisher(self.topic(topic), 30), f'no writer matched on {topic}'
 
     def logs(self) -> str:
-        return '\n'.join(f'--- {p.name} (alive={p.alive()}) ---\n{p.log()[-3000:]}' for p in self.processes)
+        return self.graph.logs()
 
     def alive(self) -> bool:
-        return all(p.alive() for p in self.processes)
+        return self.graph.alive()
 
     def arm_position(self) -> np.ndarray:
         msg = self.joints[-1][1]
         index = {n: i for i, n in enumerate(msg.name)}
         return np.array([msg.position[index[n]] for n in ARM_JOINTS])
 
-    def place(self, tool: str, features, timeout: float = 20.0, stable_for: float = 1.0) -> None:
-        """Place `tool` and wait until the detector has reported exactly its features (or
-        nothing, for NONE) for `stable_for` seconds: the head settles on it first."""
-        self.place_pub.publish(String(data=tool))
-        since = time.monotonic()
-        expected = None if features is None else np.asarray(features, dtype=float)
-
-        def matches(msg):
-            values = np.asarray(msg.data, dtype=float)
-            if expected is None:
-                return values.size == 0
-            return values.size == 16 and np.array_equal(values, expected)
-
-        def stable():
-            now = time.monotonic()
-            recent = [(t, m) for t, m in list(self.features) if t > max(since + 0.3, now - stable_for)]
-            return now - since > stable_for + 0.3 and len(recent) >= 3 and all(matches(m) for _, m in recent)
-        if not wait_for(stable, timeout):
-            raise AssertionError(f'detector did not settle on {tool} within {timeout} s:\n' + self.logs())
+    def place(self, tool: str, features, timeout: float = 20.0) -> None:
+        """Place `tool` and wait until the detector has settled on exactly its features (or
+        nothing, for NONE): the harness's one rule (icub_graph.settle)."""
+        why_not = self.client.place(tool, None if features is None else np.asarray(features, dtype=float), timeout)
+        if why_not:
+            raise AssertionError(f'{why_not}:\n' + self.logs())
 
     def send(self, text: str) -> float:
         """Publish a command; returns the time to look for its statuses from."""
-        since = time.time()
-        self.say_pub.publish(String(data=text))
-        return since
+        return self.client.send(text)
 
     def wait_final(self, text: str, since: float, timeout: float = 30.0) -> list[dict]:
         """The statuses of `text` since `since`, up to the final one (done, rejected or aborted)."""
-        def final():
-            mine = self.statuses_of(text, since)
-            return mine if mine and mine[-1]['state'] in ('done', 'rejected', 'aborted') else None
-        result = wait_for(final, timeout)
-        if not result:
-            raise AssertionError(f'no final status for {text!r}: {self.statuses_of(text, since)}\n' + self.logs())
-        return result
+        statuses = self.client.wait_final(text, since, timeout)
+        if not statuses or statuses[-1]['state'] not in ('done', 'rejected', 'aborted'):
+            raise AssertionError(f'no final status for {text!r}: {statuses}\n' + self.logs())
+        return statuses
 
     def wait_for_state(self, text: str, since: float, state: str, timeout: float = 10.0) -> None:
         if not wait_for(lambda: any(s['state'] == state for s in self.statuses_of(text, since)), timeout):
@@ -128,14 +113,8 @@ class LiveGraph:
         return float(np.abs(self.arm_position() - before).max())
 
     def statuses_of(self, text: str, since: float) -> list[dict]:
-        out = []
-        for _stamp, msg in list(self.statuses):
-            status = json.loads(msg.data)
-            if status['command'] == text and status['stamp'] >= since:
-                out.append(status)
-        return out
+        return self.client.statuses_of(text, since)
 
     def close(self) -> None:
         self.client.close()
-        for process in self.processes:
-            process.stop()
+        self.graph.stop()

@@ -7,7 +7,7 @@ import json
 import pytest
 from rosgraph import ROOT
 
-from grounding_net.demo import TOUR_COMMANDS, default_tour, expected_action, parse_pairs
+from icub_tools.demo import TOUR_COMMANDS, default_tour, expected_action, parse_pairs
 
 PAPER = json.loads((ROOT / 'data' / 'lexicon.json').read_text())
 MANY = json.loads((ROOT / 'data' / 'lexicon_many_to_many.json').read_text())

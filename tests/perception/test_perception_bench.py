@@ -7,7 +7,7 @@ from rosgraph import ROOT
 
 
 def test_benchmark_prints_one_json_line():
-    run = subprocess.run([sys.executable, '-m', 'head_tracker.bench', '--placements', '1',
+    run = subprocess.run([sys.executable, '-m', 'icub_tools.perception_bench', '--placements', '1',
                           '--arm-placements', '1', '--settle-spots', '0'],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert run.returncode == 0, run.stderr

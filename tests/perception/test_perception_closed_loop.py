@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from head_tracker.closed_loop import ClosedLoop
+from icub_tools.closed_loop import ClosedLoop
 
 
 @pytest.mark.parametrize('pitch, yaw', [(20, 20), (-20, 0)])

@@ -64,7 +64,7 @@ def run_one(args, factor, env) -> dict:
             cpu_start, sim_start = cpu_seconds(pids), sim_now(graph)
             started = time.monotonic()
             # Settled by the wall clock: the detector's frames come at the renderer's pace.
-            graph.place(args.tool, DATASET['features'][args.tool], timeout=60, stable_for=1.5)
+            graph.place(args.tool, DATASET['features'][args.tool], timeout=60)
             said = time.monotonic()
             statuses = graph.say_and_wait(args.command, timeout=120)
             finished = time.monotonic()

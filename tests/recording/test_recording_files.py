@@ -21,7 +21,8 @@ from icub_recorder.episode_writer import EpisodeWriter, RecordingError
 from icub_recorder.outcome import OutcomeTracker
 from icub_recorder.schedule import ReplayTiming, parse_offered_qos, pass_length_ns
 from icub_recorder.schemas import SchemaError, message_class, ros2msg_schema
-from icub_recorder.topics import GRAPH_TOPICS, OfferedQos, graph_topics, not_ready_for, qos_metadata, subscription_qos
+from icub_recorder.topics import OfferedQos, not_ready_for, qos_metadata, subscription_qos
+from icub_ros.topics import GRAPH_TOPICS, graph_topics
 
 VENV_BIN = ROOT / '.venv' / 'bin'
 

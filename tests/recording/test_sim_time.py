@@ -64,7 +64,7 @@ def run_command(ros_env, log_dir, factor):
     graph = SimTimeGraph(ros_env, default_checkpoint(), log_dir, factor)
     try:
         graph.wait_until_up(120)
-        graph.place(TOOL, DATASET['features'][TOOL], timeout=40, stable_for=1.0 / factor)
+        graph.place(TOOL, DATASET['features'][TOOL], timeout=40)
         statuses = graph.say_and_wait(COMMAND, timeout=60 / factor)
         clock = [(t, m.clock.sec + m.clock.nanosec * 1e-9) for t, m in list(graph.clock)]
         return statuses, clock

@@ -1,5 +1,5 @@
-"""The soak's verdict on one command (grounding_net.soak.judge), without a graph."""
-from grounding_net.soak import SETTLE_S, judge, steadiest_tool_s
+"""The soak's verdict on one command (icub_tools.soak.judge), without a graph."""
+from icub_tools.soak import SETTLE_S, judge, steadiest_tool_s
 
 
 def status(state, **fields):

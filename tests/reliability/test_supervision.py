@@ -14,11 +14,11 @@ import time
 
 import pytest
 from rosgraph import ROOT, wait_for
-from std_msgs.msg import String
 
 from grounding_lab.data import load_dataset
-from grounding_net.soak import SupervisedGraph, Talker, soak
+from icub_graph.process import GraphProcess
 from icub_ros.graph import NODES
+from icub_tools.soak import Talker, soak
 
 pytestmark = pytest.mark.graph
 DATASET_PATH = ROOT / 'data' / 'dataset_v1.json'
@@ -28,7 +28,7 @@ ACTION = {(s['action_word'], s['object_word']): s['action'] for s in load_datase
 
 @pytest.fixture(scope='module')
 def supervised(ros_env, ros_context, tmp_path_factory):
-    graph = SupervisedGraph(ros_env, tmp_path_factory.mktemp('supervised'))
+    graph = GraphProcess(ros_env, tmp_path_factory.mktemp('supervised'))
     talker = None
     try:
         assert graph.wait_ready(150), graph.logs()
@@ -42,7 +42,7 @@ def supervised(ros_env, ros_context, tmp_path_factory):
 
 
 def place_and_say(talker, tool, action_word, tag, timeout=40.0):
-    talker.place(tool)
+    talker.place_now(tool)   # and say at once: the network waits for the detector itself
     return talker.say(f'{action_word} [{tag}] {tool}', timeout)
 
 
@@ -50,17 +50,17 @@ def test_a_command_whose_bridge_dies_is_aborted_and_the_restarted_bridge_execute
     graph, talker = supervised
     bridge = graph.pid_of('icub_bridge')
     text = 'USE [bridge killed] KNIFE'
-    talker.place('KNIFE')
-    after = len(talker.statuses)
-    talker.say_pub.publish(String(data=text))
-    assert wait_for(lambda: any(s['state'] == 'executing' for s in talker.of(text, after)), 30), talker.of(text, after)
+    talker.place_now('KNIFE')
+    after = talker.send(text)
+    mine = lambda: talker.statuses_of(text, after)
+    assert wait_for(lambda: any(s['state'] == 'executing' for s in mine()), 30), mine()
     time.sleep(1.2)
     os.kill(bridge, signal.SIGKILL)
-    final = wait_for(lambda: [s for s in talker.of(text, after) if s['state'] in ('done', 'aborted', 'rejected')], 10)
-    assert final and final[0]['state'] == 'aborted', talker.of(text, after)
+    final = wait_for(lambda: [s for s in mine() if s['state'] in ('done', 'aborted', 'rejected')], 10)
+    assert final and final[0]['state'] == 'aborted', mine()
     assert 'joint states' in final[0]['reason']
     aborted_at = final[0]['stamp']
-    executing_after = [s for s in talker.of(text, after) if s['state'] == 'executing' and s['stamp'] > aborted_at]
+    executing_after = [s for s in mine() if s['state'] == 'executing' and s['stamp'] > aborted_at]
     assert not executing_after, 'a step went out after the abort'
     # Restarted by run_graph.sh, logged; 'ready' once the network hears the new bridge.
     readies = talker.ready_count()
@@ -69,14 +69,14 @@ def test_a_command_whose_bridge_dies_is_aborted_and_the_restarted_bridge_execute
     # Back: its joint states reach the network ('ready') and its camera the detector again
     # (features; its render workers start after the joint stream).
     heard = time.monotonic()
-    assert wait_for(lambda: talker.features and talker.features[-1] > heard, 60), graph.logs()
+    assert wait_for(lambda: talker.features and talker.features[-1][0] > heard, 60), graph.logs()
     back_at = time.time()   # the network's stamps are on this clock
     # The new bridge's reader of sim/object is discovered some time after its streams are
     # heard; a placement published before that reaches the network only (a scene change to
     # an empty table). Place until the new bridge itself says it placed the tool.
     placed_before = graph.node_log('icub_bridge').count('placed KNIFE')  # restarts append to the log
     placed = lambda: graph.node_log('icub_bridge').count('placed KNIFE') > placed_before
-    assert wait_for(lambda: talker.place('KNIFE') or wait_for(placed, 2.0), 30), graph.logs()
+    assert wait_for(lambda: talker.place_now('KNIFE') or wait_for(placed, 2.0), 30), graph.logs()
     statuses = place_and_say(talker, 'KNIFE', 'CHOP', 'after restart')
     assert statuses and statuses[0]['state'] == 'accepted', (statuses, graph.logs())
     assert statuses[-1]['state'] == 'done' and statuses[-1]['nearest_action'] == 'CHOP', statuses

@@ -17,7 +17,8 @@ import pytest
 from livegraph import default_checkpoint
 from rosgraph import ROOT, VENV_BIN, wait_for
 
-from icub_ros.graph import params_file
+from icub_graph.launch import GraphConfig
+from icub_ros.graph import NODES
 
 pytestmark = pytest.mark.graph
 PREFIX = f'icubt{os.getpid() % 10000}'
@@ -85,13 +86,11 @@ def test_the_bridge_on_one_host_and_the_rest_on_another(link, ros_env, tmp_path)
         return {**ros_env, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_STATIC_PEERS': peer,
                 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
     robot_env, brain_env = env_for(BRAIN_IP), env_for(ROBOT_IP)
-    params = ['--ros-args', '--params-file', str(params_file())]
-    started = [start(ROBOT_NS, 'icub_bridge', robot_env, tmp_path, params + ['-p', 'arm_move_time:=0.2']),
-               start(BRAIN_NS, 'object_detector', brain_env, tmp_path, params),
-               start(BRAIN_NS, 'head_tracker', brain_env, tmp_path, params),
-               start(BRAIN_NS, 'grounding_net', brain_env, tmp_path,
-                     params + ['-p', f'checkpoint:={default_checkpoint()}'])]
-    client = ['ip', 'netns', 'exec', BRAIN_NS, str(VENV_BIN / 'python'), '-m', 'grounding_net.user_commands']
+    config = GraphConfig(checkpoint=str(default_checkpoint()))   # as run_graph.sh starts each node
+    started = [start(ROBOT_NS if name == 'icub_bridge' else BRAIN_NS, name,
+                     robot_env if name == 'icub_bridge' else brain_env, tmp_path, config.arguments(name))
+               for name in NODES]
+    client = ['ip', 'netns', 'exec', BRAIN_NS, str(VENV_BIN / 'python'), '-m', 'icub_graph.user']
 
     def logs():
         return '\n'.join(f'--- {log.name}\n{open(log.name).read()[-1500:]}' for _, log in started)
@@ -103,12 +102,12 @@ def test_the_bridge_on_one_host_and_the_rest_on_another(link, ros_env, tmp_path)
         bridge_log = started[0][1].name
 
         def place():
-            # `place` publishes once anyone subscribes to sim/object: the network on this side
-            # may be matched before the bridge across the link is, so place until it says so.
-            subprocess.run([*client, 'place', 'KNIFE'], env=brain_env, capture_output=True)
-            return wait_for(lambda: 'placed KNIFE' in open(bridge_log).read(), 3.0)
-        assert wait_for(place, 90, interval=0.5), logs()
-        time.sleep(3.0)  # the camera's frames cross the link; the detector settles on the knife
+            # `place` returns once the detector on this side has settled on the knife whose
+            # frames crossed the link; the bridge's log says it placed it.
+            placed = subprocess.run([*client, 'place', 'KNIFE', '--timeout', '60'], env=brain_env,
+                                    capture_output=True)
+            return placed.returncode == 0 and 'placed KNIFE' in open(bridge_log).read()
+        assert wait_for(place, 120, interval=0.5), logs()
         said = None
         for _ in range(5):  # the network may not have heard the robot's first joint states yet
             said = subprocess.run([*client, 'say', 'USE KNIFE'], env=brain_env, capture_output=True,

@@ -6,6 +6,8 @@ import pytest
 from rclpy.parameter import Parameter
 from rosgraph import ROOT
 
+from grounding_net.runner import RunnerConfig
+from icub_graph.launch import GraphConfig
 from icub_ros.graph import ALL_NODES, NODES, load_params, params_file
 
 pytestmark = pytest.mark.graph  # builds each node in this process (PyBullet, the model)
@@ -82,10 +84,31 @@ def test_every_parameter_has_a_description_and_start_only_ones_are_read_only(dec
             assert descriptor.read_only, f'{node}.{key}: read at start only, so it must be read-only'
 
 
-def test_the_arm_moves_in_two_thirds_of_a_network_step():
+def parameter(args, name):
+    values = [a.split(':=', 1)[1] for a in args if a.startswith(f'{name}:=')]
+    return float(values[-1])
+
+
+@pytest.mark.parametrize('asked', [None, 0.45])
+def test_the_arm_moves_in_two_thirds_of_the_network_step_the_graph_is_started_with(asked):
+    config = GraphConfig(step_period=asked)
+    step = parameter(config.arguments('grounding_net'), 'step_period')
+    assert step == (asked or RunnerConfig().step_period)   # the step period's one home: the runner
+    assert parameter(config.arguments('icub_bridge'), 'arm_move_time') == pytest.approx(step * 2 / 3, abs=1e-3)
+
+
+def test_a_params_file_that_sets_the_step_period_moves_the_arm_time_with_it(tmp_path):
+    mine = tmp_path / 'mine.yaml'
+    mine.write_text('/**/grounding_net:\n  ros__parameters:\n    step_period: 0.6\n')
+    config = GraphConfig(user_params=mine)
+    assert parameter(config.arguments('grounding_net'), 'step_period') == 0.6
+    assert parameter(config.arguments('icub_bridge'), 'arm_move_time') == pytest.approx(0.4)
+
+
+def test_neither_the_step_period_nor_the_arm_time_is_written_in_the_graph_file():
     sections = load_params()
-    assert sections['icub_bridge']['arm_move_time'] == pytest.approx(
-        sections['grounding_net']['step_period'] * 2 / 3, abs=1e-3)
+    assert 'step_period' not in sections.get('grounding_net', {})
+    assert 'arm_move_time' not in sections.get('icub_bridge', {})
 
 
 def test_a_runtime_parameter_change_is_refused_with_the_reason(graph, ros_env, tmp_path):

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from icub_viewer import bench_pool
+from icub_tools import bench_pool
 
 RNG = np.random.default_rng(11)
 

@@ -4,7 +4,7 @@ import subprocess
 import sys
 import time
 
-from icub_viewer.stand_ins import main, make_idle
+from icub_tools.stand_ins import main, make_idle
 
 
 def test_make_idle_puts_every_thread_of_a_process_in_sched_idle():

@@ -1,7 +1,7 @@
 """The viewer benchmark's intervals and verdicts (icub_viewer/bench_stats.py), without a graph."""
 import numpy as np
 
-from icub_viewer.bench_stats import paired_ratio_interval, ratio_interval, verdict
+from icub_tools.bench_stats import paired_ratio_interval, ratio_interval, verdict
 
 RNG = np.random.default_rng(7)
 
@@ -49,7 +49,7 @@ def test_too_little_to_tell_is_undecided():
 
 
 def test_pooled_runs_narrow_the_interval_and_keep_each_run_apart():
-    from icub_viewer.bench_stats import pooled_ratio_interval
+    from icub_tools.bench_stats import pooled_ratio_interval
     # Three runs on hosts of different speed, the same 10% slower with the viewer in each.
     offs = [RNG.lognormal(np.log(scale), 0.4, 60) for scale in (0.7, 1.0, 1.4)]
     ons = [RNG.lognormal(np.log(scale * 1.1), 0.4, 60) for scale in (0.7, 1.0, 1.4)]

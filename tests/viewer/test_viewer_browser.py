@@ -3,10 +3,11 @@ import json
 import re
 import time
 
-import numpy as np
 import pytest
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT, NodeProcess, wait_for
+
+from icub_graph.settle import PlacementWatch
 
 pytestmark = pytest.mark.graph
 FEATURES = json.loads((ROOT / 'data' / 'dataset_v1.json').read_text())['features']
@@ -72,16 +73,15 @@ def camera_rate(tab, seconds: float = 3.0) -> float:
     return (stats(tab)['cameraFrames'] - before) / seconds
 
 
-def wait_until_seen(live, tool: str, since: float, timeout: float = 20.0, stable_for: float = 1.0):
-    """The detector reports exactly the tool's features for `stable_for` s (the head settles)."""
-    expected = np.asarray(FEATURES[tool], dtype=float)
-
-    def stable():
-        now = time.monotonic()
-        recent = [m for t, m in list(live.features) if t > max(since + 0.3, now - stable_for)]
-        return (now - since > stable_for + 0.3 and len(recent) >= 3
-                and all(np.array_equal(np.asarray(m.data, dtype=float), expected) for m in recent))
-    assert wait_for(stable, timeout), f'the detector did not settle on {tool}'
+def wait_until_seen(live, tool: str, since: float, timeout: float = 20.0):
+    """The detector settles on exactly the tool's features after `since` (a placement made on the
+    page): the harness's one rule (icub_graph.settle), fed what the client heard."""
+    def settled():
+        heard = list(live.features)
+        before = [values for t, values in heard if t < since]
+        watch = PlacementWatch(since, before[-1] if before else None, FEATURES[tool])
+        return any(watch.on_features(t, values) for t, values in heard if t >= since)
+    assert wait_for(settled, timeout), f'the detector did not settle on {tool}'
 
 
 def test_the_page_loads_and_the_camera_image_changes_at_5_hz_or_more(page):

@@ -25,7 +25,6 @@ setup(
     entry_points={
         'console_scripts': [
             'icub_viewer = icub_viewer.node:main',
-            'icub_viewer_bench = icub_viewer.bench:main',
         ],
     },
 )

@@ -14,7 +14,6 @@ import time
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
 
@@ -31,10 +30,6 @@ from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, St
 
 NUMBERS = re.compile(r'[\d.]+')
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
-# Commands are kept, all of them (reliable, keep all: a full queue holds the writer back rather
-# than dropping), so a flood is answered or counted by the runner's policy (runner.py), not
-# lost unseen in a short DDS queue.
-COMMAND_QUEUE = QoSProfile(depth=1, history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class GroundingNode(Node):
@@ -80,7 +75,7 @@ class GroundingNode(Node):
         # Subscribed before the commands, so a placement and a command waiting together are
         # taken in that order.
         self.create_subscription(String, 'sim/object', self.on_scene_change, qos.COMMAND)
-        self.create_subscription(String, 'grounding/command', self.on_command, COMMAND_QUEUE)
+        self.create_subscription(String, 'grounding/command', self.on_command, qos.COMMAND_QUEUE)
         self.create_subscription(JointState, 'icub/joint_states', self.on_joint_states, qos.SENSOR_SUBSCRIBER)
         # The detector's target (a blob's centroid) goes out just before the features of the same
         # frame, with the frame's stamp: which scene the next features belong to.

@@ -19,10 +19,12 @@ import sys
 import time
 from pathlib import Path
 
+from icub_ros.topics import contract_name, graph_topics
+
 from .episode_writer import RecordingError
 from .outcome import OutcomeTracker
 from .schemas import SchemaError
-from .topics import OfferedQos, contract_name, graph_topics, not_ready_for, qos_metadata, subscription_qos
+from .topics import OfferedQos, not_ready_for, qos_metadata, subscription_qos
 
 DISCOVERY_PERIOD_S = 0.2
 # Our readers see a publisher matched before its writer has necessarily matched them back

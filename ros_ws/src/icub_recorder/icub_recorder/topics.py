@@ -1,4 +1,4 @@
-"""The graph's topics (docs/architecture.md's contract) and how a recorder subscribes to them.
+"""How a recorder subscribes to the graph's topics (their list: icub_ros.topics).
 
 Pure: QoS is described here as plain values and turned into rclpy profiles by the nodes, so
 the choice is tested without a graph.
@@ -7,24 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-# topic -> message type, as published in the graph (docs/architecture.md, "Topic contract").
-GRAPH_TOPICS = {
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    '/icub/joint_states': 'sensor_msgs/msg/JointState',
-    '/icub/right_arm/command': 'sensor_msgs/msg/JointState',
-    '/icub/head/command': 'sensor_msgs/msg/JointState',
-    '/icub/camera/image_raw': 'sensor_msgs/msg/Image',
-    '/icub/camera/camera_info': 'sensor_msgs/msg/CameraInfo',
-    '/icub/right_hand/grasp': 'std_msgs/msg/String',
-    '/sim/object': 'std_msgs/msg/String',
-    '/object_detector/features': 'std_msgs/msg/Float32MultiArray',
-    '/object_detector/target': 'geometry_msgs/msg/PointStamped',
-    '/object_detector/segmented': 'sensor_msgs/msg/Image',
-    '/object_detector/status': 'std_msgs/msg/String',
-    '/grounding/command': 'std_msgs/msg/String',
-    '/grounding/words': 'std_msgs/msg/String',
-    '/grounding/status': 'std_msgs/msg/String',
-}
+from icub_ros.topics import contract_name
 
 # Published once by a short-lived client (say.sh, place.sh, the demo) or by a node reacting
 # to one: the recorder subscribes to these at start, reliable, so that a command sent right
@@ -40,21 +23,6 @@ CLIENT_TOPICS = ('/grounding/command', '/sim/object')
 
 # The camera topics a replay into a fresh detector needs (it reads the neck joints too).
 CAMERA_TOPICS = ('/icub/camera/image_raw', '/icub/camera/camera_info', '/icub/joint_states')
-
-
-def graph_topics(namespace: str = '') -> dict[str, str]:
-    """The graph's topics when it runs in `namespace` (`__ns:=/robot1`): every name moves
-    with it but /clock, which is global as ROS's clock topic is."""
-    prefix = namespace.rstrip('/')
-    if prefix and not prefix.startswith('/'):
-        raise ValueError(f'a namespace is absolute (/robot1), got {namespace!r}')
-    return {(topic if topic == '/clock' else prefix + topic): kind for topic, kind in GRAPH_TOPICS.items()}
-
-
-def contract_name(topic: str, namespace: str = '') -> str:
-    """'/robot1/grounding/status' in namespace '/robot1' -> '/grounding/status'."""
-    prefix = namespace.rstrip('/')
-    return topic[len(prefix):] if prefix and topic.startswith(prefix + '/') else topic
 
 
 @dataclass(frozen=True)

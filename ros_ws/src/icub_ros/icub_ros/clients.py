@@ -45,15 +45,18 @@ def wait_for_subscriber(node: Node, publisher, timeout: float, node_name: str | 
     started may have discovered some nodes and not yet others: a placement published once the
     network's sim/object reader matched, before the bridge's was discovered, was heard by the
     network and not by the bridge. So whoever must hear it is named (place: icub_bridge)."""
-    topic = publisher.topic_name
+    return bool(spin_until(node, lambda: subscribers_matched(node, publisher, node_name), timeout))
 
-    def all_matched():
-        matched = publisher.get_subscription_count()
-        if matched == 0 or matched < node.count_subscribers(topic):
-            return False
-        return node_name is None or any(info.node_name == node_name
-                                        for info in node.get_subscriptions_info_by_topic(topic))
-    return bool(spin_until(node, all_matched, timeout))
+
+def subscribers_matched(node: Node, publisher, node_name: str | None = None) -> bool:
+    """Whether `publisher` is matched with every subscriber the graph knows of on its topic (at
+    least one) and, given node_name, with one of that node's (wait_for_subscriber's test)."""
+    topic = publisher.topic_name
+    matched = publisher.get_subscription_count()
+    if matched == 0 or matched < node.count_subscribers(topic):
+        return False
+    return node_name is None or any(info.node_name == node_name
+                                    for info in node.get_subscriptions_info_by_topic(topic))
 
 
 def publish_string(node: Node, topic: str, text: str, timeout: float, publisher=None,

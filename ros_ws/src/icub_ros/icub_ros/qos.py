@@ -25,3 +25,14 @@ LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 # Status streams: the recent history, replayed to a late joiner.
 STATUS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The network's command reader: reliable and keep-all, so a full queue holds the writer back
+# rather than dropping; a flood is answered or counted by the runner's policy
+# (grounding_net.runner), not lost unseen in a short DDS queue.
+COMMAND_QUEUE = QoSProfile(depth=1, history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+# A client's reader of the statuses (icub_graph.client): deep enough that a flood of answers
+# is not lost in its own queue, and the recent history replayed to it as it joins.
+STATUS_READER = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A benchmark's reader of the joint states: reliable and deeply queued, so a busy moment in
+# the benchmark's process loses none of the 100 Hz stream it counts.
+JOINT_STATE_COUNTER = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)

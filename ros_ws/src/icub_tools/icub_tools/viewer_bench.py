@@ -1,4 +1,4 @@
-"""icub_viewer_bench: what the viewer costs the graph, viewer on against off, in one run.
+"""The viewer benchmark: what the viewer costs the graph, viewer on against off, in one run.
 
 Against a running graph (scripts/bench_graph.sh --viewer starts one): alternates phases
 without and with the viewer (its node, plus a page open in headless Chromium that draws
@@ -16,110 +16,54 @@ import os
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float32MultiArray, String
 
-from icub_ros import paths, qos
+from icub_graph.cli import Parser
+from icub_graph.client import GraphClient, final_state
+from icub_graph.model import default_model
+from icub_ros import qos, topics, transport
 from icub_ros.stamps import stamp_seconds
+from icub_viewer.browser import headless_chromium
 
 from .bench_stats import paired_ratio_interval, ratio_interval, verdict
-from .browser import headless_chromium
 from .stand_ins import KINDS, StandIn, make_idle, stop_process
 
-JOINT_STATES = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 
-
-class BenchClient(Node):
-    """Hears joint states, set-points, features and statuses; spun in a background thread."""
+class BenchClient(GraphClient):
+    """The harness's client, and the stamps of the joint states and set-points it hears."""
 
     def __init__(self):
-        super().__init__(f'icub_viewer_bench_{os.getpid()}')
-        self.lock = threading.Lock()
+        super().__init__('icub_viewer_bench')
         self.joint_times: list[float] = []
         self.setpoint_times: list[float] = []
-        self.features: list[tuple[float, np.ndarray]] = []
-        self.statuses: list[dict] = []
         # Both are timed by the stamps the graph gave them (the bridge's, the network's; wall
         # clock, the bench graph has no sim time), not by when this process heard them: this
         # process also drives the browser, and its own waits are not the graph's. The joint
         # states come reliable and deeply queued, so a busy moment here loses none of them.
         stamp = lambda store: (lambda msg: store.append(stamp_seconds(msg.header.stamp)))  # noqa: E731
-        self.create_subscription(JointState, 'icub/joint_states', stamp(self.joint_times), JOINT_STATES)
-        self.create_subscription(JointState, 'icub/right_arm/command', stamp(self.setpoint_times), qos.COMMAND)
-        self.create_subscription(Float32MultiArray, 'object_detector/features', self._on_features, qos.LATEST)
-        self.create_subscription(String, 'grounding/status', self._on_status, qos.STATUS)
-        self.say_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
-        self.place_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
-        self.executor_ = SingleThreadedExecutor()
-        self.executor_.add_node(self)
-        self.thread = threading.Thread(target=self.executor_.spin, daemon=True)
-        self.thread.start()
-
-    def _on_features(self, msg):
-        self.features.append((time.monotonic(), np.asarray(msg.data, dtype=float)))
-
-    def _on_status(self, msg):
-        self.statuses.append(json.loads(msg.data))
-
-    def wait_for(self, predicate, timeout: float):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            value = predicate()
-            if value:
-                return value
-            time.sleep(0.02)
-        return None
-
-    def place(self, tool: str, expected, stable_for: float = 1.0, tries: int = 3) -> bool:
-        """Place `tool` until the detector reports its features for `stable_for` s. Sent
-        again if nothing comes of it: a message sent the moment the bridge's reader is
-        matched can still be missed by it."""
-        if not self.wait_for(lambda: self.place_pub.get_subscription_count() > 0, 15):
-            return False
-        for _ in range(tries):
-            since = time.monotonic()
-            self.place_pub.publish(String(data=tool))
-
-            def stable():
-                now = time.monotonic()
-                recent = [f for t, f in list(self.features) if t > max(since + 0.3, now - stable_for)]
-                return now - since > stable_for + 0.3 and len(recent) >= 1 and all(
-                    np.array_equal(f, expected) for f in recent)
-            if self.wait_for(stable, 15):
-                return True
-        return False
+        self.node.create_subscription(JointState, topics.JOINT_STATES, stamp(self.joint_times),
+                                      qos.JOINT_STATE_COUNTER)
+        self.node.create_subscription(JointState, topics.ARM_COMMAND, stamp(self.setpoint_times), qos.COMMAND)
 
     def command(self, text: str) -> dict | None:
         """Say `text`; (ms to the first set-point, its steps' loop latencies) once done."""
-        sent = since = time.time()
-        self.say_pub.publish(String(data=text))
-        final = self.wait_for(lambda: next((s for s in list(self.statuses) if s['command'] == text
-                                            and s['stamp'] >= since and s['state'] in ('done', 'rejected')),
-                                           None), 30)
+        sent = self.send(text)
+        final = final_state(self.wait_final(text, sent, 30.0))
         if final is None or final['state'] != 'done':
             return None
         first = min((t for t in list(self.setpoint_times) if t >= sent), default=None)
-        steps = [s for s in list(self.statuses)
-                 if s['command'] == text and s['stamp'] >= since and s['state'] == 'executing']
+        steps = [s for s in self.statuses_of(text, sent) if s['state'] == 'executing']
         # The network's own share of it (its callback -> the set-point out); the rest is the
         # way there: this process's publish, DDS, the network's executor waking.
         in_node = next((s['command_to_setpoint_ms'] for s in steps if 'command_to_setpoint_ms' in s), None)
         return {'first_setpoint_ms': (first - sent) * 1e3, 'in_node_ms': in_node,
                 'loop_ms': [s['joint_state_to_setpoint_ms'] for s in steps]}
-
-    def close(self):
-        self.executor_.shutdown()
-        self.thread.join(5)
-        self.destroy_node()
 
 
 def record_joint_stamps(path: str) -> int:
@@ -136,7 +80,8 @@ def record_joint_stamps(path: str) -> int:
     node = Node(f'icub_viewer_bench_counter_{os.getpid()}')
     with open(path, 'w', buffering=1) as out:
         node.create_subscription(JointState, 'icub/joint_states',
-                                 lambda m: out.write(f'{stamp_seconds(m.header.stamp):.6f}\n'), JOINT_STATES)
+                                 lambda m: out.write(f'{stamp_seconds(m.header.stamp):.6f}\n'),
+                                 qos.JOINT_STATE_COUNTER)
         executor = EventsExecutor()
         executor.add_node(node)
         while not stop:
@@ -151,7 +96,8 @@ class JointStampCounter:
 
     def __init__(self, log_dir: Path):
         self.path = log_dir / f'joint-stamps-{os.getpid()}.txt'
-        self.process = subprocess.Popen([sys.executable, '-m', 'icub_viewer.bench', '--stamps-to', str(self.path)])
+        self.process = subprocess.Popen([sys.executable, '-m', 'icub_tools.viewer_bench',
+                                         '--stamps-to', str(self.path)])
 
     def rate(self, start: float, end: float) -> float:
         stamps = {float(line) for line in self.path.read_text().split()}
@@ -303,7 +249,7 @@ def condition_figures(phases: list[dict]) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog='icub_viewer_bench', description=__doc__.splitlines()[0])
+    parser = Parser(prog='icub_viewer_bench', description=__doc__.splitlines()[0])
     parser.add_argument('--rounds', type=int, default=2, help='off/on pairs of phases (default 2)')
     parser.add_argument('--repeats', type=int, default=4, help='commands per phase (default 4)')
     parser.add_argument('--command', default='USE KNIFE')
@@ -317,7 +263,7 @@ def main(argv=None) -> int:
                              'their core at once')
     parser.add_argument('--on', default='viewer', choices=('viewer',) + KINDS,
                         help='what runs in the on phases (default: the viewer and its tab); the others find '
-                             'where the cost lands (icub_viewer/stand_ins.py)')
+                             'where the cost lands (icub_tools/stand_ins.py)')
     parser.add_argument('--duty', type=float, default=0.45,
                         help='busy share of the busy-loop stand-in (default 0.45: the viewer and its tab)')
     parser.add_argument('--stamps-to', help=argparse.SUPPRESS)  # the counter process (record_joint_stamps)
@@ -326,9 +272,10 @@ def main(argv=None) -> int:
         return record_joint_stamps(args.stamps_to)
     if args.rounds < 1 or args.repeats < 1:
         parser.error('--rounds and --repeats must be at least 1')
-    dataset = json.loads(paths.share_file('grounding_net', paths.DATASET).read_text())
+    dataset = json.loads(default_model().dataset.read_text())
     log_dir = Path(args.log_dir)
     log_dir.mkdir(parents=True, exist_ok=True)
+    transport.use_graph_profile()
     rclpy.init()
     client = BenchClient()
     phases = {'off': [], 'on': []}
@@ -337,10 +284,9 @@ def main(argv=None) -> int:
     node_cpu = {condition: {name: [] for name in nodes} for condition in phases}
     counter = JointStampCounter(log_dir)
     try:
-        if not client.place(args.tool, np.asarray(dataset['features'][args.tool], dtype=float)):
-            last = client.features[-1][1].tolist() if client.features else 'nothing'
-            print(f'icub_viewer_bench: the detector did not report {args.tool} steadily (last: {last}; '
-                  f'expected {dataset["features"][args.tool]}); is the graph running?', file=sys.stderr)
+        why_not = client.place(args.tool, np.asarray(dataset['features'][args.tool], dtype=float))
+        if why_not:
+            print(f'icub_viewer_bench: {why_not}', file=sys.stderr)
             return 2
         client.command(args.command)  # unmeasured: DDS matching and first calls are start-up
         with headless_chromium() as browser:

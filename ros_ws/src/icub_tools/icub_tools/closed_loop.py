@@ -12,14 +12,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from head_tracker.control import HeadTracker, TrackerParams
+from head_tracker.gaze import PITCH, YAW, solve_gaze
 from icub_sim.robot import NECK_JOINTS
 from icub_sim.world import TABLE_TOP_Z, World
 from object_detector.detector import ObjectDetector, Status
 from perception_geometry.eye_kinematics import EyeKinematics
 from perception_geometry.table_geometry import TOOL_TOP_HEIGHT, TablePlane
-
-from .control import HeadTracker, TrackerParams
-from .gaze import PITCH, YAW, solve_gaze
 
 
 @dataclass(frozen=True)

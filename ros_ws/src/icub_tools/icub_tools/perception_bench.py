@@ -25,6 +25,7 @@ import time
 import numpy as np
 import pybullet
 
+from head_tracker.control import TrackerParams
 from icub_sim.features import tool_features
 from icub_sim.robot import ARM_JOINTS, HEAD_LINK, quiet_stdio
 from icub_sim.world import PLACEMENT_X, PLACEMENT_Y, TABLE_TOP_Z, World
@@ -34,7 +35,6 @@ from object_detector.shape_model import ShapeModel
 from perception_geometry.eye_kinematics import EyeKinematics
 
 from .closed_loop import ClosedLoop, make_tracker
-from .control import TrackerParams
 
 # Right-arm poses that bring forearm and hand over the table, into the camera's view: four
 # chosen by hand (the forearm across the table), four IK solutions (icub_sim.kinematics) for

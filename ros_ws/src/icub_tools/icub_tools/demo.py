@@ -1,86 +1,43 @@
 """Drive a running graph through commands and show what the robot did (scripts/demo.sh).
 
-For each (command, tool): place the tool, wait until the detector sees it, save what the
-iCub sees, say the command, wait until it is done, then print the nearest trained action
-and save a picture of the executed joint trajectory against the trained one.
-    python -m grounding_net.demo --out out/demo "USE KNIFE=KNIFE" "CHOP HAMMER=KNIFE"
+For each (command, tool): place the tool and wait until the detector has settled on it (the
+harness's client, icub_graph.client), save what the iCub sees, say the command, wait until it
+is done, then print the nearest trained action and save a picture of the executed joint
+trajectory against the trained one.
+    python -m icub_tools.demo --out out/demo [--model config/many_to_many.yaml] "USE KNIFE=KNIFE"
 """
 from __future__ import annotations
 
-import argparse
-import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import rclpy
-from rclpy.node import Node
 from sensor_msgs.msg import Image
-from std_msgs.msg import Float32MultiArray, String
 
-from grounding_lab.data import load_dataset
-from icub_ros import paths, qos
-from icub_ros.clients import publish_string, spin_until
+from grounding_lab.data import DatasetError, load_dataset
+from grounding_net.verbal_command import VerbalCommandError, parse_command
+from icub_graph.cli import Parser, UsageError, guarded
+from icub_graph.client import GraphClient, final_state
+from icub_graph.model import model_for
+from icub_ros import qos, topics, transport
 from icub_ros.images import ImageConversionError, image_to_rgb
-
-from .verbal_command import VerbalCommandError, parse_command
 
 TOUR_COMMANDS = 8
 
 
-class DemoClient(Node):
+class DemoClient(GraphClient):
+    """The harness's client, and the camera's last good frame."""
+
     def __init__(self):
         super().__init__('grounding_demo')
-        self.statuses: list[dict] = []
-        self.features: list[tuple[float, np.ndarray]] = []
-        self.frame = None
-        self.create_subscription(String, 'grounding/status',
-                                 lambda m: self.statuses.append(json.loads(m.data)), qos.STATUS)
-        self.create_subscription(Float32MultiArray, 'object_detector/features',
-                                 lambda m: self.features.append((time.monotonic(), np.array(m.data))), qos.COMMAND)
-        self.create_subscription(Image, 'icub/camera/image_raw', self._on_image, qos.SENSOR_SUBSCRIBER)
-        # One publisher for every command: a new one per command would be matched anew each time
-        # (and kept until the node ends).
-        self.command_publisher = self.create_publisher(String, 'grounding/command', qos.COMMAND)
-        self.place_publisher = self.create_publisher(String, 'sim/object', qos.COMMAND)
+        self.frames = self.collect(Image, topics.IMAGE, qos.SENSOR_SUBSCRIBER, keep=1)
 
-    def _on_image(self, msg: Image) -> None:
+    def frame(self):
         try:
-            self.frame = image_to_rgb(msg).copy()
+            return image_to_rgb(self.frames[-1][1]).copy() if self.frames else None
         except ImageConversionError:
-            pass  # the detector reports bad frames; the demo keeps the last good one
-
-    def spin_until(self, predicate, timeout: float):
-        return spin_until(self, predicate, timeout) or None
-
-    def place(self, tool: str, expected_features, timeout: float = 20.0, stable_for: float = 1.0) -> bool:
-        return place_and_settle(self, self.features, tool, expected_features, timeout, stable_for,
-                                publisher=self.place_publisher)
-
-    def say(self, text: str, timeout: float = 60.0) -> dict | None:
-        since = time.time()
-        publish_string(self, 'grounding/command', text, 15.0, publisher=self.command_publisher)
-        final = lambda: next((s for s in self.statuses if s['command'] == text and s['stamp'] >= since
-                              and s['state'] in ('done', 'rejected')), None)
-        return self.spin_until(final, timeout)
-
-
-def place_and_settle(node, features, tool: str, expected, timeout: float = 20.0, stable_for: float = 1.0,
-                     publisher=None) -> bool:
-    """Place the tool; True once the detector has reported its features for `stable_for`
-    seconds (the head turns to the tool first, and the network latches what it sees).
-    `features`: the (monotonic time, features) pairs `node` collects; `publisher`: the node's
-    own on sim/object, if it keeps one (else a new one is made)."""
-    since = time.monotonic()
-    publish_string(node, 'sim/object', tool, 15.0, publisher=publisher, node_name='icub_bridge')
-
-    def stable():
-        now = time.monotonic()
-        recent = [f for t, f in features if t > max(since + 0.3, now - stable_for)]
-        return (now - since > stable_for + 0.3 and len(recent) >= 3
-                and all(np.array_equal(f, expected) for f in recent))
-    return bool(spin_until(node, stable, timeout))
+            return None  # the detector reports bad frames; the demo shows none
 
 
 def plot_trajectory(path: Path, title: str, executed, target, target_name: str, joint_names) -> None:
@@ -108,15 +65,17 @@ def run_tour(client: DemoClient, pairs, dataset: dict, out: Path) -> int:
     trained = {s['action']: s['joints_rad'] for s in dataset['sequences'] if s['stage'] == 2}
     failures = 0
     for text, tool in pairs:
-        if not client.place(tool, np.asarray(dataset['features'][tool])):
-            print(f'demo: the detector did not report {tool}; is the graph running?', file=sys.stderr)
+        why_not = client.place(tool, np.asarray(dataset['features'][tool]))
+        if why_not:
+            print(f'demo: {why_not}', file=sys.stderr)
             return 2
-        if client.frame is not None:
-            cv2.imwrite(str(out / f'view_{tool}.png'), client.frame[:, :, ::-1])
-        status = client.say(text)
+        frame = client.frame()
+        if frame is not None:
+            cv2.imwrite(str(out / f'view_{tool}.png'), frame[:, :, ::-1])
+        status = final_state(client.say(text, timeout=60.0))
         if status is None or status['state'] != 'done':
             reason = status['reason'] if status else 'no answer'
-            print(f'{text!r} with {tool} on the table: rejected: {reason}')
+            print(f'{text!r} with {tool} on the table: {status["state"] if status else "unanswered"}: {reason}')
             failures += 1
             continue
         command = parse_command(text, dataset['action_words'], dataset['object_words'])
@@ -167,35 +126,41 @@ def parse_pairs(items, dataset: dict):
         try:
             command = parse_command(text, dataset['action_words'], dataset['object_words'])
         except VerbalCommandError as err:
-            raise SystemExit(f'demo: {text!r}: {err}')
+            raise UsageError(f'{text!r}: {err}') from None
         tool = tool or command.object_word
         if tool not in dataset['object_words']:
-            raise SystemExit(f'demo: unknown tool {tool!r}; tools: {", ".join(dataset["object_words"])}')
+            raise UsageError(f'unknown tool {tool!r}; tools: {", ".join(dataset["object_words"])}')
         pairs.append((text, tool))
     return pairs
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog='grounding_demo', description=__doc__.splitlines()[0])
+def _main(argv=None) -> int:
+    parser = Parser(prog='demo', description=__doc__.splitlines()[0])
     parser.add_argument('pairs', nargs='*', help='"COMMAND=TOOL" (default: a tour of basic and abstract commands)')
     parser.add_argument('--out', default='out/demo')
-    parser.add_argument('--dataset', default=str(paths.share_file('grounding_net', paths.DATASET)))
+    parser.add_argument('--model', default='', help="a model's params file (its data set: the lexicon)")
     parser.add_argument('--check', action='store_true', help='only check the commands and tools, start nothing')
     args = parser.parse_args(argv)
-    dataset = load_dataset(args.dataset)
+    try:
+        dataset = load_dataset(model_for(args.model).dataset)
+    except DatasetError as err:
+        raise UsageError(str(err)) from None
     pairs = parse_pairs(args.pairs or default_tour(dataset['lexicon']), dataset)
     if args.check:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    transport.use_graph_profile()
     rclpy.init()
     client = DemoClient()
     try:
         return run_tour(client, pairs, dataset, out)
     finally:
-        client.destroy_node()
+        client.close()
         rclpy.try_shutdown()
 
+
+main = guarded(_main, 'demo')
 
 if __name__ == '__main__':
     sys.exit(main())

@@ -4,7 +4,7 @@
   camera-subscriber  a bare node that takes the camera and the segmentation and does nothing
   busy-loop          no ROS at all: a loop busy for `--duty` of every 10 ms, in SCHED_IDLE
 
-Each runs as a process of its own (`python -m icub_viewer.stand_ins KIND`), stopped by its PID.
+Each runs as a process of its own (`python -m icub_tools.stand_ins KIND`), stopped by its PID.
 """
 from __future__ import annotations
 
@@ -81,7 +81,7 @@ class StandIn:
             script = Path(sys.executable).with_name('icub_viewer')
             command = [str(script) if script.exists() else 'icub_viewer', '--ros-args', '-p', 'port:=0']
         else:
-            command = [sys.executable, '-m', 'icub_viewer.stand_ins', kind, str(duty)]
+            command = [sys.executable, '-m', 'icub_tools.stand_ins', kind, str(duty)]
         self.process = subprocess.Popen(command, stdout=self.log, stderr=subprocess.STDOUT)
         time.sleep(3.0)  # DDS discovery and the node's start, outside the measured phase
 

@@ -1,6 +1,6 @@
 """A soak of the supervised graph: many random valid and invalid commands, random placements.
 
-`python -m grounding_net.soak --commands 200` (scripts/soak.sh) starts scripts/run_graph.sh,
+`python -m icub_tools.soak --commands 200` (scripts/soak.sh) starts scripts/run_graph.sh,
 then for each command: a valid one places its tool at a random spot and says the command at
 once (the network must wait for the detector to settle on the new tool, runner.py); an invalid
 one says something the parser must refuse. Every command's text is unique (a bracketed tag,
@@ -10,174 +10,50 @@ yet recognised" while the detector, since the placement, never described one too
 the network's settle time: the honest answer when a random spot hides the tool), wrong (a
 valid command done as another action, or a valid one rejected otherwise or aborted, or an
 invalid one accepted), unanswered (no final status in time), aborted, crashes (a node that
-died, from run_graph's log), restarts and the duration. Progress goes to stderr. The
-supervised-graph harness is reused by tests/reliability.
+died, from run_graph's log), restarts and the duration. Progress goes to stderr. The graph runs
+as a user runs it (icub_graph.process), and the soak talks to it through the harness's client.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import random
-import re
-import signal
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Float32MultiArray, String
+from std_msgs.msg import String
 
 from grounding_lab.data import load_dataset
-from icub_ros import qos
+from grounding_net.runner import RunnerConfig
+from icub_graph.cli import Parser, guarded
+from icub_graph.client import FINAL_STATES, GraphClient, wait_for
+from icub_graph.model import default_model
+from icub_graph.process import GraphProcess
+from icub_ros import qos, topics, transport
 
-from .runner import RunnerConfig, echo
-
-ROOT = Path(__file__).resolve().parents[4]
-FINAL = ('done', 'rejected', 'aborted')
-# Deep enough that a flood of answers is not lost in this client's own queue.
-DEEP_STATUS = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Where a tool can lie and the robot still sees it (the spots the system tests use, widened).
 PLACE_X, PLACE_Y, PLACE_YAW = (-0.32, -0.26), (0.04, 0.13), (-1.0, 1.2)
 INVALID = ('FLY{i} KITE', '', 'USE', 'USE KNIFE HAMMER [{i}]', 'KNIFE USE [{i}]', 'X{i}' * 700,
            '\ufffd\ufffd{i}', 'USE [{i}] KITE', 'SLICE SLICE [{i}]')
 
 
-class SupervisedGraph:
-    """scripts/run_graph.sh as a process group of its own, as a terminal would start it."""
-
-    def __init__(self, env: dict, log_dir: Path, args=('--no-setup',)):
-        self.log_dir = Path(log_dir)
-        self.log_dir.mkdir(parents=True, exist_ok=True)
-        self.ready = self.log_dir / 'ready'
-        self.ready.unlink(missing_ok=True)
-        env = {**env, 'GRAPH_LOG_DIR': str(self.log_dir), 'GRAPH_READY_FILE': str(self.ready)}
-        self.out_path = self.log_dir / 'run_graph.out'
-        self._out = open(self.out_path, 'w')
-        self.process = subprocess.Popen(['bash', str(ROOT / 'scripts' / 'run_graph.sh'), *args], env=env,
-                                        stdout=self._out, stderr=subprocess.STDOUT, cwd=ROOT,
-                                        start_new_session=True)
-
-    def wait_ready(self, timeout: float = 120.0) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and self.process.poll() is None:
-            if self.ready.exists():
-                return True
-            time.sleep(0.2)
-        return False
-
-    def output(self) -> str:
-        if not self._out.closed:
-            self._out.flush()
-        return self.out_path.read_text(errors='replace')
-
-    def node_log(self, name: str) -> str:
-        path = self.log_dir / f'{name}.log'
-        return path.read_text(errors='replace') if path.exists() else ''
-
-    def logs(self, tail: int = 2500) -> str:
-        names = sorted(p.stem for p in self.log_dir.glob('*.log'))
-        return '\n'.join([f'--- run_graph\n{self.output()[-tail:]}'] +
-                         [f'--- {n}\n{self.node_log(n)[-tail:]}' for n in names])
-
-    def pid_of(self, name: str) -> int | None:
-        pids = re.findall(rf'started {re.escape(name)} \(pid (\d+)', self.output())
-        return int(pids[-1]) if pids else None
-
-    def restarts(self) -> int:
-        return len(re.findall(r'; restart \d+ of', self.output()))
-
-    def crashes(self) -> int:
-        """Nodes that died (a non-zero status or a signal), as run_graph.sh logged them."""
-        return len(re.findall(r'exited \(status [1-9]', self.output()))
-
-    def signal_group(self, sig=signal.SIGINT) -> None:
-        os.killpg(self.process.pid, sig)
-
-    def stop(self, sig=signal.SIGINT, again_after: float | None = 0.3, timeout: float = 30.0) -> int:
-        """Stop it as a terminal's Ctrl-C does: `sig` to the whole process group, and (the
-        impatient user) once more during the shutdown."""
-        if self.process.poll() is None:
-            try:
-                self.signal_group(sig)
-                if again_after is not None:
-                    time.sleep(again_after)
-                    self.signal_group(sig)
-                self.process.wait(timeout)
-            except ProcessLookupError:
-                pass
-            except subprocess.TimeoutExpired:
-                os.killpg(self.process.pid, signal.SIGKILL)
-                self.process.wait(5)
-        self._out.close()
-        return self.process.returncode
-
-
-class Talker:
-    """The soak's own node: places tools, says commands, keeps every status (spun in a thread)."""
+class Talker(GraphClient):
+    """The soak's client: places tools and says commands at once, keeps the detector's statuses."""
 
     def __init__(self, name: str = 'soak'):
-        self.node = Node(f'{name}_{os.getpid()}')
-        self.statuses: list[dict] = []
-        self.features: list = []
-        self._lock = threading.Lock()
-        self.node.create_subscription(String, 'grounding/status', self._on_status, DEEP_STATUS)
-        self.node.create_subscription(Float32MultiArray, 'object_detector/features',
-                                      lambda msg: self.features.append(time.monotonic()), qos.LATEST)
+        super().__init__(name)
         # The detector's statuses, (when heard, status): it says each change of what it sees
         # once, so a status stands until the next one.
         self.detector: list[tuple[float, str]] = []
-        self.node.create_subscription(String, 'object_detector/status', self._on_detector, qos.LATEST)
-        self.say_pub = self.node.create_publisher(String, 'grounding/command', qos.COMMAND)
-        self.place_pub = self.node.create_publisher(String, 'sim/object', qos.COMMAND)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self._thread.start()
-
-    def _on_status(self, msg: String) -> None:
-        with self._lock:
-            self.statuses.append(json.loads(msg.data))
+        self.node.create_subscription(String, topics.DETECTOR_STATUS, self._on_detector, qos.LATEST)
 
     def wait_wired(self, timeout: float = 60.0) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            # The network and the bridge listen, and the detector has seen a first frame.
-            if (self.say_pub.get_subscription_count() and self.place_pub.get_subscription_count() >= 2
-                    and self.features and self.ready_count()):
-                return True
-            time.sleep(0.1)
-        return False
-
-    def of(self, text: str, after: int = 0) -> list[dict]:
-        """The statuses of `text` (as the node echoes it), from the after-th status on."""
-        echoed = echo(text)
-        with self._lock:
-            return [s for s in self.statuses[after:] if s.get('command') == echoed and s['state'] != 'ready']
-
-    def ready_count(self) -> int:
-        with self._lock:
-            return sum(s['state'] == 'ready' for s in self.statuses)
-
-    def say(self, text: str, timeout: float = 30.0) -> list[dict]:
-        """Say `text`; its statuses up to the final one ([] or no final one: unanswered)."""
-        with self._lock:
-            after = len(self.statuses)
-        self.say_pub.publish(String(data=text))
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            mine = self.of(text, after)
-            if mine and mine[-1]['state'] in FINAL:
-                return mine
-            time.sleep(0.05)
-        return self.of(text, after)
+        # The network and the bridge listen, and the detector has seen a first frame.
+        return bool(wait_for(lambda: self.command_pub.get_subscription_count() and self.ready_count()
+                             and self.place_pub.get_subscription_count() >= 2 and self.features, timeout, 0.1))
 
     def _on_detector(self, msg: String) -> None:
         try:
@@ -192,13 +68,9 @@ class Talker:
         with self._lock:
             return self.detector[max(0, index - 1):]
 
-    def place(self, text: str) -> None:
+    def place_now(self, text: str) -> None:
+        """Place a tool and return at once: the network must wait for the detector itself."""
         self.place_pub.publish(String(data=text))
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self._thread.join(timeout=2)
 
 
 def trained_commands(dataset_path: Path) -> list[tuple[str, str, str]]:
@@ -233,7 +105,7 @@ def judge(kind: str, expected: str | None, statuses: list[dict], tool_steady_s: 
     (`tool_steady_s`, steadiest_tool_s; None: not known). A random spot can put the tool under
     the hand or out of the camera's view, and then the refusal is the honest answer, not a wrong
     action; a refusal while the detector held a tool steadily is 'wrong'."""
-    if not statuses or statuses[-1]['state'] not in FINAL:
+    if not statuses or statuses[-1]['state'] not in FINAL_STATES:
         return 'unanswered'
     final = statuses[-1]
     if final['state'] == 'aborted':
@@ -262,7 +134,7 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
             kind = 'valid'
             action_word, object_word, expected = rng.choice(trained)
             heard_before, placed_at = len(talker.detector), time.monotonic()
-            talker.place(random_placement(rng, object_word))
+            talker.place_now(random_placement(rng, object_word))
             text = f'{action_word} [soak {i}] {object_word}'
         counts['commands'] += 1
         counts[kind] += 1
@@ -286,17 +158,20 @@ def soak(talker: Talker, commands: int, seed: int, invalid_fraction: float, data
     return counts
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog='soak', description=__doc__.split('\n\n')[0])
+def _main(argv=None) -> int:
+    parser = Parser(prog='soak', description=__doc__.split('\n\n')[0])
     parser.add_argument('--commands', type=int, default=200, help='how many commands (default 200)')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--invalid-fraction', type=float, default=0.3)
     parser.add_argument('--log-dir', type=Path, default=None, help='graph logs (default: a temporary folder)')
     args = parser.parse_args(argv)
+    if args.commands < 1 or not 0.0 <= args.invalid_fraction <= 1.0:
+        parser.error('--commands is at least 1 and --invalid-fraction between 0 and 1')
     log_dir = args.log_dir or Path(tempfile.mkdtemp(prefix='soak-'))
     progress = lambda line: print(line, file=sys.stderr, flush=True)  # noqa: E731
     started = time.monotonic()
-    graph = SupervisedGraph(dict(os.environ), log_dir)
+    graph = GraphProcess(dict(os.environ), log_dir)
+    transport.use_graph_profile()
     rclpy.init()
     talker = None
     try:
@@ -308,7 +183,7 @@ def main(argv=None) -> int:
             progress('soak: nobody listens to grounding/command and sim/object')
             return 1
         counts = soak(talker, args.commands, args.seed, args.invalid_fraction,
-                      ROOT / 'data' / 'dataset_v1.json', progress)
+                      default_model().dataset, progress)
     finally:
         if talker is not None:
             talker.close()
@@ -319,6 +194,8 @@ def main(argv=None) -> int:
     print(json.dumps(counts))
     return 0 if counts['wrong'] == counts['unanswered'] == counts['crashes'] == 0 else 1
 
+
+main = guarded(_main, 'soak')
 
 if __name__ == '__main__':
     sys.exit(main())

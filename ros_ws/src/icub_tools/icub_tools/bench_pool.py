@@ -4,7 +4,7 @@ One run of `scripts/bench_graph.sh --viewer` can leave the command latency undec
 median moves by tenths of a millisecond between commands, and 120 commands a condition give an
 interval about 30% wide either side (docs/viewer.md). Runs made with the same settings pool:
     scripts/bench_graph.sh --viewer --rounds 6 --repeats 20 > out/viewer-bench-1.json   # and again
-    python -m icub_viewer.bench_pool out/viewer-bench-*.json
+    python -m icub_tools.bench_pool out/viewer-bench-*.json
 The commands are resampled within their run (bench_stats.pooled_ratio_interval), the joint-state
 rate's rounds stay paired (every round's off phase beside its on phase), and the verdicts are
 the benchmark's own (within, outside or undecided against 10%).
@@ -99,14 +99,14 @@ def pool(runs: list[dict], names: list[str]) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog='python -m icub_viewer.bench_pool', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='python -m icub_tools.bench_pool', description=__doc__.splitlines()[0])
     parser.add_argument('files', nargs='+', type=Path, help="the benchmark's outputs, one run each")
     args = parser.parse_args(argv)
     try:
         runs = [read_run(path) for path in args.files]
         print(json.dumps(pool(runs, [str(path) for path in args.files])))
     except PoolError as err:
-        print(f'icub_viewer.bench_pool: {err}', file=sys.stderr)
+        print(f'icub_tools.bench_pool: {err}', file=sys.stderr)
         return 2
     return 0
 

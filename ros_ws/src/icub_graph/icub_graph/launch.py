@@ -1,0 +1,81 @@
+"""Each node's command line: the graph's one params file, the model's and the user's on top,
+the step period in force and the arm's move time that goes with it.
+
+run_graph.sh (icub_graph.run), the tests and the benchmarks start the nodes from here, so a
+node gets the same arguments however the graph is started.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from icub_ros.graph import NODES, load_params, params_file
+
+from .cli import UsageError
+from .timing import STEP_PERIOD_S, arm_move_time
+
+LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
+
+
+def executable(name: str) -> str:
+    """A node's (or tool's) executable: the one beside this Python (the venv's), else on PATH."""
+    beside = Path(sys.executable).with_name(name)
+    return str(beside) if beside.exists() else name
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    checkpoint: str = ''                  # the network's; '' leaves its parameter as the files say
+    model_params: str | Path = ''         # a model's params file (config/many_to_many.yaml)
+    user_params: str | Path = ''          # a user's YAML, layered last
+    step_period: float | None = None      # s; None: as the params files say, else the runner's
+    log_level: str = 'info'
+    sim_time: bool = False
+    namespace: str = ''                   # '/robot1': every node under it (__ns)
+    extra: dict = field(default_factory=dict)   # node -> more ROS arguments, given last
+
+    def check(self) -> None:
+        """UsageError naming a bad setting (before anything starts)."""
+        if self.log_level.lower() not in LOG_LEVELS:
+            raise UsageError(f'--log-level must be {", ".join(LOG_LEVELS)}, not {self.log_level!r}')
+        for kind, path in (('params', self.user_params), ('model params', self.model_params)):
+            if path and not Path(path).is_file():
+                raise UsageError(f'no {kind} file {path}')
+        if self.step_period is not None and not 0.02 <= self.step_period <= 10.0:
+            raise UsageError(f'--step-period must be between 0.02 and 10 s, not {self.step_period:g}')
+
+    def params_files(self) -> list[Path]:
+        return [params_file()] + [Path(p) for p in (self.model_params, self.user_params) if p]
+
+    def step_period_in_force(self) -> float:
+        """The network's step period: as asked, else the last params file that sets it, else
+        the runner's own."""
+        if self.step_period is not None:
+            return float(self.step_period)
+        period = STEP_PERIOD_S
+        for path in self.params_files():
+            period = float(load_params(path).get('grounding_net', {}).get('step_period', period))
+        return period
+
+    def arguments(self, name: str) -> list[str]:
+        args = ['--ros-args']
+        for path in self.params_files():
+            args += ['--params-file', str(path)]
+        args += ['--log-level', self.log_level.lower(), '-p', f'use_sim_time:={str(self.sim_time).lower()}']
+        if self.namespace:
+            args += ['-r', f'__ns:={self.namespace}']
+        period = self.step_period_in_force()
+        if name == 'icub_bridge':
+            args += ['-p', f'arm_move_time:={arm_move_time(period)}']
+        elif name == 'grounding_net':
+            args += ['-p', f'step_period:={period}']
+            if self.checkpoint:
+                args += ['-p', f'checkpoint:={self.checkpoint}']
+        return args + list(self.extra.get(name, ()))
+
+    def command(self, name: str) -> list[str]:
+        return [executable(name), *self.arguments(name)]
+
+
+__all__ = ['NODES', 'GraphConfig', 'LOG_LEVELS', 'executable']

@@ -1,0 +1,120 @@
+"""Start the graph's nodes, wait until they are up, keep them running (scripts/run_graph.sh).
+
+The nodes (icub_ros.graph.NODES) start with config/graph.yaml, a model's params file and the
+user's on top (icub_graph.launch), and are supervised (icub_graph.supervisor). Ctrl-C or SIGTERM
+stops every node by its own PID (exit 0); a second one while stopping changes nothing. A node
+past its restarts stops the graph (exit 1). Environment: GRAPH_LOG_DIR (logs, default out/logs),
+GRAPH_READY_FILE (touched once up), GROUNDING_CHECKPOINT, GROUNDING_STEP_PERIOD.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+from icub_ros import paths, transport
+from icub_ros.graph import NODES
+
+from .cli import Parser, guarded
+from .client import GraphClient
+from .launch import LOG_LEVELS, GraphConfig
+from .model import ensure_checkpoint, model_for
+from .supervisor import Supervisor
+
+POLL_S = 0.1
+UP_TIMEOUT_S = 60.0
+
+
+def say(line: str) -> None:
+    print(line, file=sys.stderr if ' exited ' in line or 'did not' in line else sys.stdout, flush=True)
+
+
+def parse(argv):
+    parser = Parser(prog='run_graph', description=__doc__.splitlines()[0])
+    parser.add_argument('--checkpoint', default=os.environ.get('GROUNDING_CHECKPOINT', ''))
+    parser.add_argument('--model', default='', help="a model's params file (config/many_to_many.yaml)")
+    parser.add_argument('--step-period', type=float, default=os.environ.get('GROUNDING_STEP_PERIOD') or None)
+    parser.add_argument('--log-level', default='info', help=', '.join(LOG_LEVELS))
+    parser.add_argument('--params-file', default='', help="a user's YAML layered on top")
+    parser.add_argument('--max-restarts', type=int, default=5, help='per node (0: a death stops the graph)')
+    parser.add_argument('--sim-time', action='store_true', help="every node on the bridge's /clock")
+    args = parser.parse_args(argv)
+    if args.max_restarts < 0:
+        parser.error(f'--max-restarts needs a count, not {args.max_restarts}')
+    return args
+
+
+class StopSignal:
+    """SIGINT / SIGTERM set a flag the supervision loop checks (a second one is ignored)."""
+
+    def __init__(self):
+        self.received = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, _signum, _frame) -> None:
+        self.received = True
+
+
+def wait_up(supervisor: Supervisor, stop: StopSignal) -> bool:
+    """The nodes on the graph within UP_TIMEOUT_S, seen by a client of our own that then leaves."""
+    transport.use_graph_profile()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    client = GraphClient('run_graph_wait')
+    try:
+        deadline = time.monotonic() + UP_TIMEOUT_S
+        while time.monotonic() < deadline and not stop.received:
+            if not supervisor.poll():
+                return False
+            if not client.missing_nodes(NODES, 0.5):
+                return True
+        return False
+    finally:
+        client.close()
+        rclpy.try_shutdown()
+
+
+def _main(argv=None) -> int:
+    args = parse(sys.argv[1:] if argv is None else argv)
+    stop = StopSignal()   # before anything starts: a Ctrl-C during the start is a clean stop too
+    config = GraphConfig(model_params=args.model, user_params=args.params_file, step_period=args.step_period,
+                         log_level=args.log_level, sim_time=args.sim_time)
+    config.check()
+    model = model_for(args.model)
+    checkpoint = ensure_checkpoint(args.checkpoint or model.checkpoint, model.dataset)
+    config = GraphConfig(**{**config.__dict__, 'checkpoint': str(checkpoint)})
+    say(f'run_graph: model {checkpoint}')
+    log_dir = Path(os.environ.get('GRAPH_LOG_DIR') or paths.CHECKOUT / 'out' / 'logs')
+    supervisor = Supervisor(config, dict(os.environ), log_dir, max_restarts=args.max_restarts, say=say)
+    status = 0
+    try:
+        supervisor.start()
+        if not wait_up(supervisor, stop):
+            if not stop.received:
+                print(f'run_graph: the graph did not come up; see {log_dir}', file=sys.stderr)
+                return 1
+        else:
+            say(f'run_graph: graph is up (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}); try: '
+                'scripts/place.sh KNIFE; scripts/say.sh "USE KNIFE"')
+            if os.environ.get('GRAPH_READY_FILE'):
+                Path(os.environ['GRAPH_READY_FILE']).touch()
+        while not stop.received:
+            if not supervisor.poll():
+                status = 1 if supervisor.failed else 0
+                break
+            time.sleep(POLL_S)
+    finally:
+        supervisor.stop()
+        say('run_graph: stopped')
+    return status
+
+
+main = guarded(_main, 'run_graph')
+
+if __name__ == '__main__':
+    sys.exit(main())
