@@ -65,7 +65,7 @@ def test_the_portable_build_equals_the_committed_fixture_to_the_last_bit(portabl
         f"max difference {max(np.abs(portable[k] - fixture[k]).max() for k in ('w_in', 'w_out')):.3g}"
 
 
-@pytest.mark.parametrize("march", ["x86-64-v2", "x86-64-v3"])
+@pytest.mark.parametrize("march", ["x86-64", "x86-64-v2", "x86-64-v3"])
 def test_the_compile_target_does_not_move_the_portable_result(portable, march):
     if march == "x86-64-v3" and not {"avx2", "fma"} <= set(fused._cpu_signature().split()):
         pytest.skip("this CPU cannot run x86-64-v3 code")

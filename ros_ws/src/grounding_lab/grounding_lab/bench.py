@@ -147,6 +147,27 @@ def training(dataset, config, lower, upper, epochs, engine, seeds=None):
     return rates(c.seeds * len(c.stage_sets) * epochs, wall, cpu)
 
 
+def builds_part(dataset, config, lower, upper, epochs):
+    """Seed-epochs/s of each fused build in the same run: what the portable default costs."""
+    out, before = {}, os.environ.get(fused.BUILD_VARIABLE)
+    try:
+        for name in fused.BUILD_FLAGS:
+            if not fused.available(name=name):
+                out[name] = {"error": f"the {name} build does not compile here"}
+                continue
+            os.environ[fused.BUILD_VARIABLE] = name
+            out[name] = training(dataset, config, lower, upper, epochs, "fused")
+    finally:
+        if before is None:
+            os.environ.pop(fused.BUILD_VARIABLE, None)
+        else:
+            os.environ[fused.BUILD_VARIABLE] = before
+    if all("seed_epochs_per_s" in out[n] for n in fused.BUILD_FLAGS):
+        out["native_over_portable"] = round(out["native"]["seed_epochs_per_s"] / out["portable"]["seed_epochs_per_s"], 2)
+    out["default"] = fused.build_name()
+    return out
+
+
 def headline(dataset, config, lower, upper, a):
     """The issue's figure: 25 seeds in one process using every core, fused against plain
     autograd with as many torch threads (so the ratio compares like with like)."""
@@ -201,6 +222,8 @@ def main(argv=None):
                                              / t["autograd"]["seed_epochs_per_s_cpu"], 2)
         t["fused_over_torch_bptt"] = round(t["fused"]["seed_epochs_per_s"] / t["torch_bptt"]["seed_epochs_per_s"], 2)
     out["training"] = t
+    say("builds: the portable (default) and native fused builds, 25 seeds x 3 stages each")
+    out["builds"] = builds_part(dataset, config, lower, upper, a.epochs)
     cores = len(os.sched_getaffinity(0))
     say(f"headline: fused and autograd, one process, {cores} threads")
     out["headline"] = headline(dataset, replace(config, num_threads=cores), lower, upper, a)

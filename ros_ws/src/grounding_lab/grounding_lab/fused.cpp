@@ -45,16 +45,26 @@ static_assert(OP >= N_OUT && MP >= J, "padded sizes must hold the layout");
 #define REDUCE(...)
 // exp(x) for |x| <= 50 in double: x = k ln2 + r with |r| <= ln2 / 2 (Cody-Waite, ln2 in two
 // parts so k ln2 is exact), a degree-13 Taylor polynomial of e^r (error below 1e-16
-// relative), then the exact scaling by 2^k. Only +, * and ldexp: the same bits everywhere.
+// relative), then the exact scaling by 2^k. Only +, * and bit moves: the same bits everywhere.
 inline double portable_exp(double x) {
-  const double k = std::floor(x * 1.4426950408889634 + 0.5);
+  // Adding 1.5 * 2^52 rounds x log2(e) to the nearest integer k, which then sits in the low
+  // mantissa bits of kd: 2^k is those bits moved up to the exponent. No int conversion, so
+  // the loops that call this vectorise on any target.
+  const double shifter = 6755399441055744.0;
+  const double kd = x * 1.4426950408889634 + shifter, k = kd - shifter;
   const double r = (x - k * 6.93147180369123816490e-01) - k * 1.90821492927058770002e-10;
-  double p = 1.0 / 6227020800.0;                      // 1/13!
-  const double inv_fact[] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
-                             1.0 / 40320.0, 1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0,
-                             1.0 / 6.0, 0.5, 1.0, 1.0};
-  for (double c : inv_fact) p = p * r + c;
-  return std::ldexp(p, int(k));
+  // Horner's rule written out (a loop here would stop the callers' loops vectorising).
+  constexpr double c2 = 1.0 / 2, c3 = 1.0 / 6, c4 = 1.0 / 24, c5 = 1.0 / 120, c6 = 1.0 / 720, c7 = 1.0 / 5040,
+                   c8 = 1.0 / 40320, c9 = 1.0 / 362880, c10 = 1.0 / 3628800, c11 = 1.0 / 39916800,
+                   c12 = 1.0 / 479001600, c13 = 1.0 / 6227020800;
+  const double p = 1 + r * (1 + r * (c2 + r * (c3 + r * (c4 + r * (c5 + r * (c6 + r * (c7 + r * (c8 + r * (c9
+                   + r * (c10 + r * (c11 + r * (c12 + r * c13))))))))))));
+  uint64_t bits;
+  std::memcpy(&bits, &kd, sizeof bits);
+  bits = (bits + 1023) << 52;                         // |k| <= 73: a normal double
+  double scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
 }
 template <typename F> inline F exp_of(F x) { return F(portable_exp(double(x))); }
 // beta^n by repeated squaring: the same bits everywhere, unlike libm's pow.

@@ -35,7 +35,9 @@ import numpy as np
 SOURCE = Path(__file__).with_name("fused.cpp")
 COMMON_FLAGS = ["-O3", "-fopenmp", "-shared", "-fPIC", "-std=c++17"]
 BUILD_FLAGS = {
-    "portable": ["-march=x86-64", "-mtune=generic", "-ffp-contract=off", "-fno-fast-math", "-DFUSED_PORTABLE"],
+    # -fno-trapping-math changes no value (it lets the clamp in fused.cpp's logistic vectorise).
+    "portable": ["-march=x86-64", "-mtune=generic", "-ffp-contract=off", "-fno-fast-math", "-fno-trapping-math",
+                 "-DFUSED_PORTABLE"],
     "native": ["-march=native", "-ffast-math"],
 }
 DEFAULT_BUILD = "portable"
@@ -55,12 +57,34 @@ def build_name(name=None):
     return name
 
 
+# The x86-64 levels by the CPU flags each needs beyond the last (gcc's -march=x86-64-vN).
+MARCH_LEVELS = (("x86-64-v3", {"avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "movbe", "xsave"}),
+                ("x86-64-v2", {"cx16", "lahf_lm", "popcnt", "sse4_1", "sse4_2", "ssse3"}))
+
+
+def portable_march():
+    """The widest x86-64 level this CPU runs (None off x86-64): the portable build's vector
+    width only, never its result (test_portable_build.py holds x86-64, -v2 and -v3 to the
+    same bits)."""
+    if platform.machine() not in ("x86_64", "AMD64"):
+        return None
+    have = set(_cpu_signature().split())
+    for k, (level, _) in enumerate(MARCH_LEVELS):
+        if all(extra <= have for _, extra in MARCH_LEVELS[k:]):
+            return level
+    return "x86-64"
+
+
 def flags(name=None, march=None):
-    """The compiler flags of a build; `march` replaces the portable build's target (the test
-    builds x86-64-v2 and x86-64-v3 to show that the target does not move the result)."""
+    """The compiler flags of a build; `march` replaces the portable build's target (by default
+    the widest level this CPU runs; the test builds x86-64-v2 and x86-64-v3)."""
     build_flags = list(BUILD_FLAGS[build_name(name)])
+    if build_name(name) == "portable" and march is None:
+        march = portable_march()
     if march is not None:
         build_flags = [f"-march={march}" if f.startswith("-march=") else f for f in build_flags]
+    elif build_name(name) == "portable":        # not x86-64: the compiler's own target
+        build_flags = [f for f in build_flags if not f.startswith(("-march=", "-mtune="))]
     return COMMON_FLAGS + build_flags
 
 
