@@ -195,12 +195,12 @@ def final_state(statuses: list[dict]) -> dict | None:
 
 
 @contextlib.contextmanager
-def command_line_client(name: str, ros_args=()):
-    """A GraphClient for a command-line tool, in a ROS context of its own (its --ros-args apply:
-    remapping, __ns), shut down however it ends."""
+def command_line_client(name: str, ros_args=(), factory=GraphClient):
+    """A client (GraphClient, or `factory()`: a tool's own kind of it) for a command-line tool, in
+    a ROS context of its own (its --ros-args apply: remapping, __ns), shut down however it ends."""
     transport.use_graph_profile()
     rclpy.init(args=[name, *ros_args])
-    client = GraphClient(name)
+    client = factory(name) if factory is GraphClient else factory()
     try:
         yield client
     finally:

@@ -12,15 +12,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from sensor_msgs.msg import Image
 
 from grounding_lab.data import DatasetError, load_dataset
 from grounding_net.verbal_command import VerbalCommandError, parse_command
 from icub_graph.cli import Parser, UsageError, guarded
-from icub_graph.client import GraphClient, final_state
+from icub_graph.client import GraphClient, command_line_client, final_state
 from icub_graph.model import model_for
-from icub_ros import qos, topics, transport
+from icub_ros import qos, topics
 from icub_ros.images import ImageConversionError, image_to_rgb
 
 TOUR_COMMANDS = 8
@@ -150,14 +149,8 @@ def _main(argv=None) -> int:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    transport.use_graph_profile()
-    rclpy.init()
-    client = DemoClient()
-    try:
+    with command_line_client('demo', factory=DemoClient) as client:
         return run_tour(client, pairs, dataset, out)
-    finally:
-        client.close()
-        rclpy.try_shutdown()
 
 
 main = guarded(_main, 'demo')

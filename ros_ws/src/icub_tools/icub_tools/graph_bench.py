@@ -22,15 +22,14 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from grounding_lab.data import load_dataset
 from icub_graph.cli import Parser, guarded
-from icub_graph.client import GraphClient, final_state, wait_for
+from icub_graph.client import GraphClient, command_line_client, final_state, wait_for
 from icub_graph.model import default_model
-from icub_ros import qos, topics, transport
+from icub_ros import qos, topics
 from icub_ros.stamps import stamp_seconds
 
 
@@ -107,10 +106,7 @@ def _main(argv=None) -> int:
     dataset = load_dataset(default_model().dataset)
     if args.tool not in dataset['features']:
         parser.error(f'unknown tool {args.tool!r}; tools: {", ".join(dataset["features"])}')
-    transport.use_graph_profile()
-    rclpy.init()
-    client = LatencyClient()
-    try:
+    with command_line_client('grounding_bench', factory=LatencyClient) as client:
         why_not = client.place(args.tool, np.asarray(dataset['features'][args.tool]))
         if why_not:
             print(f'grounding_bench: {why_not}', file=sys.stderr)
@@ -126,9 +122,6 @@ def _main(argv=None) -> int:
                           'publisher': 'per command' if args.publisher_per_command else 'one, matched first',
                           **figures}))
         return 0
-    finally:
-        client.close()
-        rclpy.try_shutdown()
 
 
 main = guarded(_main, 'grounding_bench')
