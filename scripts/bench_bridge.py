@@ -260,7 +260,9 @@ def main():
     parser.add_argument('--frames', type=int, default=30, help='frames timed per renderer (0: skip)')
     parser.add_argument('--moving', action='store_true', help='sweep the arm through the view')
     parser.add_argument('--serve', nargs=2, metavar=('RENDERER', 'WORKERS'), help=argparse.SUPPRESS)
-    options, bridge_args = parser.parse_known_args()
+    argv = sys.argv[1:]  # the bridges' own ROS arguments follow --ros-args; nothing unknown before it
+    cut = next((i for i, a in enumerate(argv) if a in ('--', '--ros-args')), len(argv))
+    options, bridge_args = parser.parse_args(argv[:cut]), argv[cut:]
     if options.serve:
         return serve_bridge(options.serve[0], int(options.serve[1]), bridge_args)
     bridge_args = [a for a in bridge_args if a not in ('--', '--ros-args')]

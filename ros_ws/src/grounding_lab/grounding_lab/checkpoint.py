@@ -48,7 +48,8 @@ def read(path, lexicon=None):
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:   # torch raises many kinds (pickle, zip, EOF, runtime) for a bad file
-        raise CheckpointError(f"checkpoint {path} is corrupt or not a torch file: {type(e).__name__}: {e}") from e
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""  # torch's own advice runs on for lines
+        raise CheckpointError(f"checkpoint {path} is corrupt or not a torch file: {type(e).__name__}: {first}") from e
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         raise CheckpointError(f"checkpoint {path} is not a {FORMAT} file")
     if blob.get("version") != VERSION:
@@ -110,7 +111,7 @@ def main(argv=None):
     try:
         print(export_weights(a.checkpoint, a.stage, a.out))
     except CheckpointError as err:
-        raise SystemExit(f"export: {err}") from None
+        p.exit(2, f"export: {err}\n")
 
 
 if __name__ == "__main__":

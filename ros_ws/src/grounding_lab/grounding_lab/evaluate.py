@@ -379,7 +379,7 @@ def main(argv=None):
     try:
         r = evaluate(a.run, a.data)
     except (checkpoint.CheckpointError, DatasetError) as e:
-        raise SystemExit(f"grounding_evaluate: {e}")
+        p.exit(2, f"grounding_evaluate: {e}\n")
     c2, c3 = r["accuracy"]["after_II"]["closed_loop"], r["accuracy"]["after_III"]["closed_loop"]
     print(f"closed-loop nearest-target accuracy: after II {c2['both']:.3f}, after III {c3['both']:.3f}")
     print(f"wrote {Path(a.run) / 'report.md'}")

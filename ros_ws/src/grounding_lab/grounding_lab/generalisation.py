@@ -24,6 +24,7 @@ the vision-only and language-only ablations of the same held-out networks (stats
 """
 import argparse
 import json
+import re
 import sys
 import time
 from dataclasses import replace
@@ -35,7 +36,7 @@ import torch
 
 from . import checkpoint, measures, stats
 from .config import Config, get_preset
-from .data import load_dataset, normalisation_limits, stage_sequences
+from .data import DatasetError, load_dataset, normalisation_limits, stage_sequences
 from .evaluate import Run
 from .patterns import build_patterns
 from .train import train_run
@@ -85,6 +86,9 @@ def basic_pair_folds(dataset):
                                  "command out would leave its word never heard: the lexicon allows no "
                                  "held-out basic pair")
     return reason, folds
+
+
+SPLITS = ("loo", "tool_pairs", "basic_pairs")
 
 
 def split_folds(dataset, split):
@@ -300,8 +304,16 @@ def main(argv=None):
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
     splits = tuple(a.splits.split(","))
+    unknown = [s for s in splits if s not in SPLITS]
+    if unknown:
+        p.error(f"--splits: unknown split(s) {', '.join(unknown)} (known: {', '.join(SPLITS)})")
+    if a.folds and not re.fullmatch(r"\d+:\d+", a.folds):
+        p.error(f"--folds takes START:STOP, two whole numbers, not {a.folds!r}")
     fold_range = slice(*map(int, a.folds.split(":"))) if a.folds else None
-    r = run_all(a.data, a.out, a.quick, splits, a.max_epochs, log, a.full_max_epochs, a.reuse, fold_range)
+    try:
+        r = run_all(a.data, a.out, a.quick, splits, a.max_epochs, log, a.full_max_epochs, a.reuse, fold_range)
+    except (DatasetError, checkpoint.CheckpointError) as e:
+        p.exit(2, f"{p.prog}: {e}\n")
     Path(a.out).mkdir(parents=True, exist_ok=True)
     name = "generalisation.json" if not a.reuse else f"generalisation_{'_'.join(splits)}.json"
     if a.folds:

@@ -130,12 +130,24 @@ def plot(points, path):
     plt.close(fig)
 
 
+def tool_counts(text):
+    """--sizes: whole numbers, comma-separated (argparse says which it is not)."""
+    try:
+        counts = [int(n) for n in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"tool counts are whole numbers, comma-separated, not {text!r}") from None
+    if any(n < 1 for n in counts):
+        raise argparse.ArgumentTypeError(f"tool counts are at least 1, not {text!r}")
+    return counts
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description="Dataset, training and evaluation cost and accuracy against lexicon "
                                 "size (synthetic lexicons) -> OUT/growth.json, OUT/growth.png")
     p.add_argument("--out", required=True)
     p.add_argument("--quick", action="store_true", help="CI size: 2 seeds, 100 epochs per stage")
-    p.add_argument("--sizes", default=",".join(map(str, SIZES)))
+    p.add_argument("--sizes", default=",".join(map(str, SIZES)), type=tool_counts,
+                   help="tool counts, comma-separated")
     p.add_argument("--lexicon", default="data/lexicon.json", help="base lexicon (home, frame, shapes)")
     p.add_argument("--seeds", type=int)
     p.add_argument("--max-epochs", type=int, help="epochs per stage (a fixed budget)")
@@ -143,10 +155,13 @@ def main(argv=None):
     torch.set_flush_denormal(True)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
-    base = json.loads(Path(a.lexicon).read_text())
+    try:
+        base = json.loads(Path(a.lexicon).read_text())
+    except (OSError, ValueError) as e:
+        p.exit(2, f"{p.prog}: lexicon file {a.lexicon}: {e}\n")
     size = dict(QUICK if a.quick else FULL)
     size.update({k: v for k, v in (("seeds", a.seeds), ("max_epochs", a.max_epochs)) if v})
-    points = [measure(int(n), base, size, log) for n in a.sizes.split(",")]
+    points = [measure(n, base, size, log) for n in a.sizes]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     r = {"seeds": size["seeds"], "max_epochs_per_stage": size["max_epochs"],

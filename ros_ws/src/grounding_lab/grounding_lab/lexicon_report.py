@@ -244,4 +244,9 @@ def headline(paper, m2m, s4, growth, link="generalisation/"):
 
 
 if __name__ == "__main__":
-    print(write(sys.argv[1] if len(sys.argv) > 1 else "results/generalisation"))
+    folder = sys.argv[1] if len(sys.argv) > 1 else "results/generalisation"
+    if len(sys.argv) > 2 or not Path(folder).is_dir():
+        print(f"lexicon_report: no folder {folder!r} of generalisation results (usage: python -m "
+              "grounding_lab.lexicon_report [DIR], a folder scripts/generalise.sh wrote)", file=sys.stderr)
+        sys.exit(2)
+    print(write(folder))

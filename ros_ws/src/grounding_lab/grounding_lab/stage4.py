@@ -30,7 +30,7 @@ import torch
 
 from . import checkpoint, measures, stats
 from .config import get_preset
-from .data import load_dataset, normalisation_limits, stage_sequences
+from .data import DatasetError, load_dataset, normalisation_limits, stage_sequences
 from .evaluate import Run
 from .patterns import build_patterns
 from .stages import train_stages
@@ -140,7 +140,10 @@ def main(argv=None):
     torch.set_flush_denormal(True)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
-    r = run_all(a.data, a.out, a.quick, a.scratch, log)
+    try:
+        r = run_all(a.data, a.out, a.quick, a.scratch, log)
+    except (DatasetError, checkpoint.CheckpointError) as e:
+        p.exit(2, f"{p.prog}: {e}\n")
     Path(a.out).mkdir(parents=True, exist_ok=True)
     (Path(a.out) / "stage4.json").write_text(json.dumps(r, indent=1))
     i = r["intervals"]

@@ -65,7 +65,10 @@ def main(argv=None):
     parser.add_argument("--lexicon", default="data/lexicon.json")
     parser.add_argument("--out", required=True)
     args = parser.parse_args(argv)
-    lexicon = json.loads(Path(args.lexicon).read_text())
+    try:
+        lexicon = json.loads(Path(args.lexicon).read_text())
+    except (OSError, ValueError) as e:
+        parser.exit(2, f"{parser.prog}: lexicon file {args.lexicon}: {e}\n")
     Path(args.out).write_text(json.dumps(make_dataset(lexicon)))
     print(f"wrote {args.out}")
 

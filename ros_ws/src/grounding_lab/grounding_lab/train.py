@@ -126,13 +126,13 @@ def main(argv=None):
     if a.device == "cuda":
         import torch
         if not torch.cuda.is_available():
-            raise SystemExit("grounding_train: --device cuda, but torch sees no CUDA device")
+            p.exit(2, "grounding_train: --device cuda, but torch sees no CUDA device\n")
     config = get_preset(a.preset, seeds=a.seeds, first_seed=a.first_seed, data_path=a.data,
                         max_epochs=a.max_epochs, num_threads=a.threads, device=a.device)
     try:
         m = train_run(config, a.out, show_progress=not a.quiet)
     except DatasetError as e:
-        raise SystemExit(f"grounding_train: {e}")
+        p.exit(2, f"grounding_train: {e}\n")
     for s, v in m["stages"].items():
         print(f"stage {s}: {v['seeds_converged']}/{v['seeds']} converged, epochs median {v['epochs_median']:.0f} "
               f"[{v['epochs_min']}, {v['epochs_max']}], MSE {v['mse_end_median']:.2e}")

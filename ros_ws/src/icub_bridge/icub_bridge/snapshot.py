@@ -91,8 +91,10 @@ def main(args=None):
     parser.add_argument('--out', default='out/frame.png', help='PNG file to write')
     parser.add_argument('--settle', type=float, default=0.5, help='seconds to wait before the frame')
     parser.add_argument('--timeout', type=float, default=30.0)
-    options, ros_args = parser.parse_known_args(args)
-    rclpy.init(args=ros_args)
+    args = sys.argv[1:] if args is None else list(args)
+    cut = next((i for i, a in enumerate(args) if a in ('--', '--ros-args')), len(args))
+    options = parser.parse_args(args[:cut])  # only ROS arguments may follow, after --ros-args
+    rclpy.init(args=[sys.argv[0], *args[cut:]])
     client = SnapshotClient()
     try:
         return run(client, options)
