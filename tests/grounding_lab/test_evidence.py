@@ -100,3 +100,48 @@ def test_claims_table_uses_every_null(data_path):
     rows = claims.claims_table(measured)
     assert len(rows) == len(claims.CLAIMS)
     assert all(r["verdict"] == claims.NOT_SHOWN and set(r["tests"]) == set(nulls.NULLS) for r in rows)
+
+
+def test_shares_that_tie_as_fractions_tie_in_the_test():
+    # Per-seed shares k/12 reached by two float routes: equal fractions, different last bits.
+    rng = np.random.default_rng(4)
+    k = rng.integers(3, 12, 25)
+    by_sum = np.array([sum([1 / 12] * int(n)) for n in k])
+    b = (k - rng.integers(1, 3, 25)) / 12
+    exact = stats.paired_test(k / 12, b)
+    assert not np.array_equal(by_sum, k / 12)                     # the float routes differ ...
+    assert stats.paired_test(by_sum, b)["p"] == exact["p"]          # ... and the test does not see it
+    # With ties the normal approximation with the tie correction is used, not an exact no-ties p.
+    from scipy import stats as sp
+    assert exact["p"] == pytest.approx(sp.wilcoxon(k - (b * 12).round(), method="approx").pvalue)
+
+
+def test_holm_holds_each_p_to_its_step_and_stops_at_the_first_failure():
+    p = {"a": 0.001, "b": 0.013, "c": 0.02, "d": 0.04}
+    out = stats.holm(p)
+    assert out["a"] == (True, 0.05 / 4) and out["b"] == (True, 0.05 / 3)
+    assert out["c"] == (True, 0.05 / 2) and out["d"] == (True, 0.05)
+    out = stats.holm(dict(p, b=0.02, c=0.013))                       # the same p's, other names
+    assert [out[k][0] for k in "abcd"] == [True, True, True, True]
+    out = stats.holm(dict(p, b=0.018))                               # 0.018 > 0.05 / 3: stops there
+    assert [out[k][0] for k in "abcd"] == [True, False, False, False]
+
+
+def test_a_claim_that_passes_alone_is_not_shown_in_a_table_of_fourteen():
+    rng = np.random.default_rng(5)
+    trained = rng.uniform(0.5, 0.9, 12)
+    # Ten of twelve seeds above each null (the 4th and 6th smallest differences below): W = 10,
+    # exact p = 0.021 alone, over 0.05 / 14.
+    d = np.arange(1, 13) / 100
+    d[[3, 5]] *= -1
+    weak = {n: trained - d for n in nulls.NULLS}
+    alone = claims.verdict(CLAIM, trained, weak)
+    assert 0.05 / 14 < alone["worst_p"] < 0.05 and alone["verdict"] == claims.AGREES
+    strong = {n: trained - 0.3 - rng.uniform(0, 0.01, 12) for n in nulls.NULLS}
+    rows = [dict(claims.tested(CLAIM, trained, strong), key="strong")] + \
+        [dict(claims.tested(CLAIM, trained, weak), key=f"weak{i}") for i in range(13)]
+    judged = {r["key"]: r for r in claims.judge(rows)}
+    assert judged["strong"]["verdict"] == claims.AGREES
+    assert judged["weak0"]["holm_threshold"] == pytest.approx(0.05 / 13)
+    assert all(judged[f"weak{i}"]["verdict"] == claims.NOT_SHOWN for i in range(13))
+    assert not any(judged["weak0"]["beats_null"].values())

@@ -1,11 +1,15 @@
 """The paper's claims, the per-seed figure that measures each, and the verdict rule.
 
-Verdict rule (issue 9): a claim "agrees" only when the trained networks differ from EVERY
-null model in the paper's direction, by a Wilcoxon signed-rank test paired over seeds at
-p < 0.05. Otherwise it is "not shown", with the figures beside it. No verdict is written
-anywhere else: `verdict()` is the only place one is made, and only from the numbers.
+Verdict rule: a claim "agrees" only when the trained networks differ from EVERY null model
+in the paper's direction, by a Wilcoxon signed-rank test paired over seeds (ties as ties),
+and its worst p over the nulls passes the Holm-Bonferroni threshold across the table's
+claims at alpha 0.05. Otherwise it is "not shown", with the figures beside it. No verdict is
+written anywhere else: `claims_table()` is the only place one is made, and only from the
+numbers.
 """
 from dataclasses import dataclass
+
+import numpy as np
 
 from . import stats
 from .nulls import NULLS
@@ -64,25 +68,44 @@ CLAIMS = (
 )
 
 
-def verdict(claim, trained, nulls):
-    """trained: (S,) array; nulls: {null name: (S,) array}. Returns the row's numbers."""
+def tested(claim, trained, nulls):
+    """One claim's row before the table's correction. trained: (S,) array; nulls: {null
+    name: (S,) array}. worst_p: the largest p over the nulls (every null must be beaten)."""
     tests = {name: stats.paired_test(trained, nulls[name]) for name in NULLS if name in nulls}
-    beaten = {name: bool(stats.beats(t, claim.direction)) for name, t in tests.items()}
-    ok = len(tests) == len(NULLS) and all(beaten.values())
+    direction = {name: bool(np.sign(t["mean_difference"]) == claim.direction) for name, t in tests.items()}
+    every_null = len(tests) == len(NULLS) and all(direction.values())
+    worst_p = max((t["p"] for t in tests.values()), default=1.0) if every_null else 1.0
     return {"key": claim.key, "claim": claim.claim, "paper": claim.paper, "metric": claim.metric,
             "direction": claim.direction, "unit": claim.unit,
             "trained": stats.t_interval(trained),
             "nulls": {name: stats.t_interval(x) for name, x in nulls.items()},
-            "tests": tests, "beats_null": beaten, "verdict": AGREES if ok else NOT_SHOWN}
+            "tests": tests, "in_direction": direction, "worst_p": worst_p}
 
 
-def claims_table(measured):
+def judge(rows, alpha=stats.ALPHA):
+    """The verdicts of one table: Holm-Bonferroni across its rows' worst p's."""
+    holm = stats.holm({row["key"]: row["worst_p"] for row in rows}, alpha)
+    for row in rows:
+        rejected, threshold = holm[row["key"]]
+        row["holm_threshold"] = threshold
+        row["beats_null"] = {name: bool(ok and row["tests"][name]["p"] < threshold)
+                             for name, ok in row["in_direction"].items()}
+        row["verdict"] = AGREES if rejected else NOT_SHOWN
+    return rows
+
+
+def verdict(claim, trained, nulls):
+    """One claim judged alone (a table of one: its threshold is alpha itself)."""
+    return judge([tested(claim, trained, nulls)])[0]
+
+
+def claims_table(measured, alpha=stats.ALPHA):
     """measured: {"trained": per_seed dict, null name: per_seed dict} -> list of rows."""
     rows = []
     for c in CLAIMS:
         if c.metric not in measured["trained"]:
             continue
-        row = verdict(c, measured["trained"][c.metric], {n: measured[n][c.metric] for n in NULLS if n in measured})
+        row = tested(c, measured["trained"][c.metric], {n: measured[n][c.metric] for n in NULLS if n in measured})
         row["ablations"] = {a: stats.t_interval(measured["trained"][a]) for a in c.ablations}
         rows.append(row)
-    return rows
+    return judge(rows, alpha)
