@@ -4,10 +4,12 @@ import time
 
 import pytest
 from geometry_msgs.msg import PointStamped
-from rosgraph import GraphClient, NodeProcess, wait_for
+from rosgraph import GraphClient, wait_for
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Float32MultiArray, String
 
+from icub_graph.launch import GraphConfig
+from icub_graph.supervisor import Supervisor
 from icub_ros.qos import COMMAND as RELIABLE
 from icub_ros.qos import LATEST
 from icub_sim.features import tool_features
@@ -19,7 +21,9 @@ NODES = ('icub_bridge', 'object_detector', 'head_tracker')
 
 class Graph:
     def __init__(self, env, log_dir):
-        self.processes = {name: NodeProcess(name, env, log_dir=log_dir) for name in NODES}
+        self.graph = Supervisor(GraphConfig(), env, log_dir, nodes=NODES, max_restarts=None, say=lambda line: None)
+        self.graph.start()
+        self.processes = self.graph.processes
         self.client = GraphClient('perception_test')
         self.features = self.client.collect(Float32MultiArray, '/object_detector/features', LATEST, keep=50)
         self.targets = self.client.collect(PointStamped, '/object_detector/target', keep=200)
@@ -42,8 +46,7 @@ class Graph:
 
     def close(self):
         self.client.close()
-        for process in self.processes.values():
-            process.stop()
+        self.graph.stop()
 
 
 @pytest.fixture(scope='module')

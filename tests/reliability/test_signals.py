@@ -13,6 +13,7 @@ from livegraph import default_checkpoint
 from rosgraph import GraphClient, NodeProcess, wait_for
 from std_msgs.msg import String
 
+from icub_graph.launch import GraphConfig
 from icub_ros.graph import NODES
 from icub_ros.qos import STATUS
 
@@ -26,8 +27,8 @@ ROUNDS = {
 
 @pytest.mark.parametrize('signals', ROUNDS.values(), ids=ROUNDS.keys())
 def test_every_node_stops_cleanly(ros_env, ros_context, tmp_path, signals):
-    args = {'grounding_net': ['--ros-args', '-p', f'checkpoint:={default_checkpoint()}']}
-    processes = [NodeProcess(name, ros_env, args.get(name, []), tmp_path, new_session=True) for name in NODES]
+    config = GraphConfig(checkpoint=str(default_checkpoint()))   # each node as run_graph.sh starts it
+    processes = [NodeProcess(name, ros_env, config.arguments(name), tmp_path, new_session=True) for name in NODES]
     client = GraphClient('signal_test')
     ready = client.collect(String, '/grounding/status', STATUS)
     try:
