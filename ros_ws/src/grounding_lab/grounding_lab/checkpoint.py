@@ -14,7 +14,7 @@ import torch
 
 from icub_sim.lexicon import lexicon_digest
 
-from . import numpy_net
+from . import numpy_net, provenance
 from .config import Config
 from .model import JordanNet
 from .numpy_net import CheckpointError  # noqa: F401  (one error class for both file kinds)
@@ -23,8 +23,12 @@ FORMAT = "grounding-net-checkpoint"
 VERSION = 1
 
 
-def save(path, config, dataset, lower, upper, stages, seeds, best_seed=None, extra=None):
-    """stages: list of dicts with w_in (S,57,H), w_out (S,H+1,49) and per-seed stats.
+def save(path, config, dataset, lower, upper, stages, seeds, best_seed=None, extra=None, model="jordan",
+         model_config=None):
+    """stages: list of dicts with w_in (S,57,H), w_out (S,H+1,49) and per-seed stats (jordan), or
+    with params {name: (S, ...) tensor} (any model of grounding_lab.models; jordan's hold both).
+    model, model_config: the model family and its configuration (models.model_config); a
+    checkpoint without them (written before model families existed) is a jordan of config.hidden.
     Also writes the best seed's exported weights beside it (numpy_net.weights_path)."""
     blob = {
         "format": FORMAT, "version": VERSION, "config": config.to_dict(),
@@ -34,6 +38,8 @@ def save(path, config, dataset, lower, upper, stages, seeds, best_seed=None, ext
         "normalisation": {"lower": list(map(float, lower)), "upper": list(map(float, upper)),
                           "kind": config.normalisation},
         "seeds": list(seeds), "best_seed": best_seed, "stages": stages, "extra": extra or {},
+        "model": model, "model_config": dict(model_config or {"hidden": config.hidden}),
+        "provenance": provenance.of(config),      # data set sha256, build, code commit
     }
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     torch.save(blob, path)
@@ -61,6 +67,17 @@ def read(path, lexicon=None):
     return blob
 
 
+def model_of(blob):
+    """(model name, model configuration) of a checkpoint; older checkpoints are jordan nets."""
+    return blob.get("model", "jordan"), blob.get("model_config") or {"hidden": blob["config"]["hidden"]}
+
+
+def stage_params(blob, stage):
+    """{name: (S, ...) tensor} of every seed after `stage` (1-based), for any model."""
+    st = blob["stages"][stage - 1]
+    return st["params"] if "params" in st else {"w_in": st["w_in"], "w_out": st["w_out"]}
+
+
 def seed_weights(blob, path, seed="best", stage=3):
     """(seed number, w_in (57, H), w_out (H+1, 49)) of one seed after `stage`."""
     seeds = blob["seeds"]
@@ -72,6 +89,9 @@ def seed_weights(blob, path, seed="best", stage=3):
         raise CheckpointError(f"checkpoint {path} holds stages 1..{len(blob['stages'])}, not {stage}")
     k = seeds.index(seed)
     st = blob["stages"][stage - 1]
+    if "w_in" not in st:
+        raise CheckpointError(f"checkpoint {path} holds a {model_of(blob)[0]} model, not a Jordan net; read it with "
+                              "grounding_lab.models (checkpoint.stage_params)")
     return seed, st["w_in"][k], st["w_out"][k]
 
 
@@ -94,6 +114,13 @@ def export_weights(path, stage=3, out=None, blob=None):
     st, n = blob["stages"][stage - 1], blob["normalisation"]
     best = blob["best_seed"] if blob["best_seed"] is not None else blob["seeds"][0]
     out = numpy_net.weights_path(path) if out is None else Path(out)
+    name, mc = model_of(blob)
+    if name != "jordan":
+        numpy_net.save_model(out, name, mc, {k: v.double().numpy() for k, v in stage_params(blob, stage).items()},
+                             blob["seeds"], best, stage, np.array(n["lower"], float), np.array(n["upper"], float),
+                             blob["action_words"], blob["object_words"], blob["lexicon_sha256"],
+                             n_feature=len(next(iter(blob["features"].values()))))
+        return out
     numpy_net.save(out, st["w_in"].double().numpy(), st["w_out"].double().numpy(), blob["seeds"], best, stage,
                    np.array(n["lower"], float), np.array(n["upper"], float), blob["action_words"],
                    blob["object_words"], blob["lexicon_sha256"])

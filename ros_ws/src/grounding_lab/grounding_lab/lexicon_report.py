@@ -10,6 +10,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 GOAL = 0.90      # issue 10: held-out abstract commands, many-to-many lexicon
 
 
@@ -147,7 +149,7 @@ def growth_section(g):
 def write(dirpath):
     d = Path(dirpath)
     paper, m2m = load_generalisation(d / "paper"), load_generalisation(d / "many_to_many")
-    L = ["# Beyond the paper's lexicon (issue 10)", "",
+    L = ["# Beyond the paper's lexicon", ""] + models_section(d) + ["## The reference model's held-out commands (issue 10)", "",
          "Made by `scripts/generalise.sh` (grounding_lab.generalisation, stage4, growth, lexicon_report). "
          "Accuracy is closed-loop nearest-target accuracy (the produced movement's DTW is smallest to its own "
          "action's recorded trajectory, among its class and among all targets), per seed, mean with a 95% "
@@ -250,3 +252,172 @@ if __name__ == "__main__":
               "grounding_lab.lexicon_report [DIR], a folder scripts/generalise.sh wrote)", file=sys.stderr)
         sys.exit(2)
     print(write(folder))
+
+
+# --- issue 28: every model family on held-out commands (grounding_lab.compose) --------------------
+
+GOALS = (("paper", "loo", "paper lexicon, leave-one-out", "held out >= 95%, never below its null"),
+         ("many_to_many", "loo", "many-to-many, leave-one-out, 6 tools",
+          "held out >= 90%, trained >= 95%, from a learned model"),
+         ("many_to_many_48", "tool_pairs", "many-to-many, 48 tools, two-tool split", "held out >= 90%"))
+
+
+def model_results(d):
+    """{lexicon folder: {label: result}} from DIR/models/<lexicon>/<label>.json."""
+    out = {}
+    for f in sorted((Path(d) / "models").glob("*/*.json")):
+        out.setdefault(f.parent.name, {})[f.stem] = json.loads(f.read_text())
+    return out
+
+
+def models_figure(res, path):
+    """Held-out command accuracy (leave-one-out) against tools per abstract word, one line per
+    model with 95% intervals, chance and each model's stage-II-only null (dashed)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    lines = {}
+    for lex, by in res.items():
+        if lex == "paper":
+            continue        # one tool per action: not a lexicon where the words must choose
+        for lab, r in by.items():
+            sp = r["splits"].get("loo")
+            if sp and sp.get("applicable"):
+                lines.setdefault(lab, []).append((r["tools_per_abstract_word"], sp["intervals"]["held_out"]["command"],
+                                                  sp["intervals"]["stage_II_only"]["command"], r["chance"]))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    chance_pts = {}
+    for i, (lab, pts) in enumerate(sorted(lines.items())):
+        pts.sort()
+        x = np.array([q[0] for q in pts], float) * (1 + 0.03 * (i - len(lines) / 2))
+        m = np.array([q[1]["mean"] for q in pts])
+        lo = m - np.array([q[1]["ci95"][0] for q in pts])
+        hi = np.array([q[1]["ci95"][1] for q in pts]) - m
+        line = ax.errorbar(x, 100 * m, yerr=100 * np.vstack([lo, hi]), marker="o", capsize=4, label=f"{lab} held out")
+        ax.plot(x, [100 * q[2]["mean"] for q in pts], ls="--", marker="x", color=line[0].get_color(), alpha=0.6,
+                label=f"{lab} null (before abstract words)")
+        for q in pts:
+            chance_pts[q[0]] = q[3]
+    if chance_pts:
+        xs = sorted(chance_pts)
+        ax.plot(xs, [100 * chance_pts[x] for x in xs], color="k", ls=":", label="chance (1 / actions)")
+    ax.axhline(90, color="grey", lw=0.8, ls="-.", label="goal 90%")
+    ax.set_xscale("log", base=2)
+    ax.set_xticks([6, 12, 24, 48])
+    ax.set_xticklabels(["6", "12", "24", "48"])
+    ax.set_xlim(4.5, 60)
+    ax.set_ylim(0, 100)
+    ax.set_xlabel("tools per abstract word (many-to-many lexicons)")
+    ax.set_ylabel("held-out command accuracy, leave-one-out (%)")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _mean(r, split, cond, measure="command"):
+    return r["splits"][split]["intervals"][cond][measure]["mean"]
+
+
+def goals_table(res):
+    L = ["| lexicon | goal | best model (held out) | measured | status |", "|---|---|---|---|---|"]
+    for lex, split, what, goal in GOALS:
+        by = {k: r for k, r in res.get(lex, {}).items() if r["splits"].get(split, {}).get("applicable")}
+        if not by:
+            L.append(f"| {what} | {goal} | - | not run | **not shown** (not run) |")
+            continue
+        lab, r = max(by.items(), key=lambda kv: _mean(kv[1], split, "held_out"))
+        sp = r["splits"][split]
+        i = sp["intervals"]
+        held = i["held_out"]["command"]["mean"]
+        trained = i["trained_commands"]["command"]["mean"]
+        null = i["stage_II_only"]["command"]["mean"]
+        if lex == "paper":
+            ok = held >= 0.95 and held - null >= 0
+            measured = f"held out {ci(i['held_out']['command'])}, null {ci(i['stage_II_only']['command'])}"
+        elif lex == "many_to_many":
+            ok = held >= 0.90 and trained >= 0.95 and sp["verdict"]["command"]
+            measured = (f"held out {ci(i['held_out']['command'])}, trained {ci(i['trained_commands']['command'])}, "
+                        f"beats every null: {'yes' if sp['verdict']['command'] else 'no'}")
+        else:
+            ok = held >= 0.90
+            measured = f"held out {ci(i['held_out']['command'])}"
+        L.append(f"| {what} | {goal} | {lab} | {measured} | **{'met' if ok else 'not shown'}** |")
+    return L
+
+
+def split_table(by, split):
+    L = ["| model | parameters | held out: command | class | pair | null: before abstract words | untrained | "
+         "shuffled labels | vision only | language only | trained commands | beats every null (command / class / pair) | "
+         "stage III converged |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for lab, r in sorted(by.items()):
+        sp = r["splits"].get(split)
+        if not sp or not sp.get("applicable"):
+            continue
+        i, v, c = sp["intervals"], sp["verdict"], sp["stage_III"]
+        L.append(f"| {lab} | {r['n_params']} | **{ci(i['held_out']['command'])}** | {ci(i['held_out']['class'])} | "
+                 f"{ci(i['held_out']['pair'])} | {ci(i['stage_II_only']['command'])} | {ci(i['untrained']['command'])} | "
+                 f"{ci(i['shuffled_labels']['command'])} | {ci(i['vision_only']['command'])} | "
+                 f"{ci(i['language_only']['command'])} | {ci(i['trained_commands']['command'])} | "
+                 f"{'yes' if v['command'] else 'no'} / {'yes' if v['class'] else 'no'} / {'yes' if v['pair'] else 'no'} | "
+                 f"{c['converged']}/{c['networks']} (cap {c['cap']}, median {c['epochs_median']:.0f}) |")
+    return L
+
+
+def paired_models(by, split, ref="jordan"):
+    """Each model against the reference jordan, held-out command accuracy, seed k against seed k."""
+    from .stats import paired_test
+    if ref not in by or not by[ref]["splits"].get(split, {}).get("applicable"):
+        return []
+    base = by[ref]["splits"][split]["per_seed"]["held_out"]
+    L = []
+    for lab, r in sorted(by.items()):
+        sp = r["splits"].get(split)
+        if lab == ref or not sp or not sp.get("applicable"):
+            continue
+        if len(sp["per_seed"]["held_out"]["command"]) != len(base["command"]):
+            continue
+        for m in ("command", "class", "pair"):
+            t = paired_test(sp["per_seed"]["held_out"][m], base[m])
+            L.append(f"- {lab} vs {ref}, held-out {m} accuracy: {p(t)}")
+    return L
+
+
+def models_section(d):
+    res = model_results(d)
+    if not res:
+        return ["## Every model on held-out commands (issue 28)", "", "Not run.", ""]
+    models_figure(res, Path(d) / "models.png")
+    L = ["## Every model on held-out commands (issue 28)", "",
+         "![held-out accuracy against tools per abstract word](models.png)", "",
+         "Held-out command accuracy (leave-one-out) against the number of tools each abstract word is heard with, "
+         "one line per model (mean, 95% t-interval over seeds), each model's null before any abstract word "
+         "(dashed) and chance. Made by `python -m grounding_lab.compose` (docs/models.md); every model goes "
+         "through the same evaluation. Points of lexicons not run are absent.", "",
+         "### Goals", ""] + goals_table(res) + [""]
+    for lex, by in sorted(res.items()):
+        any_r = next(iter(by.values()))
+        L += [f"### {lex} (`{any_r['data']}`, {any_r['tools_per_abstract_word']} tools per abstract word, "
+              f"chance {pct(any_r['chance'])})", ""]
+        L += ["Full runs (every command trained; closed-loop command accuracy):", "",
+              "| model | parameters | seeds | after II (basic) | after III (all) | after III (abstract) | "
+              "converged per stage (cap) | full run s |", "|---|---|---|---|---|---|---|---|"]
+        for lab, r in sorted(by.items()):
+            fr = r["full_run"]
+            conv = ", ".join(f"{s['converged']}/{s['networks']}" for s in fr["stages"])
+            L.append(f"| {lab} | {r['n_params']} | {r['config']['seeds']} | {ci(fr['intervals']['after_II_basic'])} | "
+                     f"{ci(fr['intervals']['after_III_all'])} | {ci(fr['intervals']['after_III_abstract'])} | "
+                     f"{conv} ({r['max_epochs']}) | {r['full_run_seconds']:.0f} |")
+        L.append("")
+        for split in ("loo", "tool_pairs"):
+            rows = split_table(by, split)
+            if len(rows) > 2:
+                L += [f"Held out, {split} (nulls and ablations on the same trials):", ""] + rows + [""]
+                L += paired_models(by, split) + [""]
+                for lab, r in sorted(by.items()):
+                    sp = r["splits"].get(split)
+                    if sp and sp.get("applicable"):
+                        L.append(f"- {lab}, per fold (command accuracy): " + ", ".join(
+                            f"{f['held_out']} {pct(f['command'])}" for f in sp["folds"]) + ".")
+                L.append("")
+    return L

@@ -73,6 +73,69 @@ def save(path, w_in, w_out, seeds, best_seed, stage, lower, upper, action_words,
              lexicon_sha256=lexicon_sha256)
 
 
+@dataclass
+class ExportedModel:
+    """One seed of any model family (grounding_lab.models) and what the live node needs: the same
+    fields and `step(x) -> (outputs, hidden)` as ExportedNet. A model that keeps something from
+    step to step within a command (model_steps' carry) starts a new command when `reset()` is
+    called or when the state units read 0.5, the value every command starts with."""
+    model: str
+    model_config: dict
+    params: dict
+    lower: np.ndarray
+    upper: np.ndarray
+    action_words: tuple
+    object_words: tuple
+    lexicon_sha256: str
+    seed: int
+    stage: int
+    n_feature: int
+    _carry: object = None
+
+    def reset(self):
+        self._carry = None
+
+    def step(self, x):
+        from . import model_steps
+        x = np.asarray(x, float)
+        if np.all(x[self.layout.in_state] == 0.5):
+            self._carry = None
+        y, h, self._carry = model_steps.STEPS[self.model](self.params, x, self._carry)
+        return y, h
+
+    @property
+    def layout(self) -> Layout:
+        return Layout(self.action_words, self.object_words, self.n_feature, len(self.lower))
+
+
+MODEL_FORMAT = "grounding-model-weights"
+
+
+def save_model(path, model, model_config, params, seeds, best_seed, stage, lower, upper, action_words, object_words,
+               lexicon_sha256, n_feature):
+    """Every seed's parameters of a non-Jordan model after one stage: params {name: (S, ...)}."""
+    import json
+    np.savez(path, format=MODEL_FORMAT, version=VERSION, model=model, model_config=json.dumps(model_config),
+             param_names=np.array(sorted(params)), **{f"p_{k}": v for k, v in params.items()},
+             seeds=np.asarray(seeds, int), best_seed=int(best_seed), stage=int(stage), lower=lower, upper=upper,
+             action_words=np.array(action_words), object_words=np.array(object_words),
+             lexicon_sha256=lexicon_sha256, n_feature=int(n_feature))
+
+
+def _load_model(f, npz, seed):
+    import json
+    seeds = f["seeds"].tolist()
+    seed = int(f["best_seed"]) if seed == "best" else seed
+    if seed not in seeds:
+        raise CheckpointError(f"{npz} holds seeds {seeds[0]}..{seeds[-1]}, not {seed}")
+    k = seeds.index(seed)
+    params = {n: f[f"p_{n}"][k].astype(float) for n in f["param_names"].tolist()}
+    return ExportedModel(str(f["model"]), json.loads(str(f["model_config"])), params, f["lower"].astype(float),
+                         f["upper"].astype(float), tuple(f["action_words"].tolist()),
+                         tuple(f["object_words"].tolist()), str(f["lexicon_sha256"]), int(seed), int(f["stage"]),
+                         int(f["n_feature"]))
+
+
 def load(path, seed="best", lexicon_sha256=None) -> ExportedNet:
     """One seed from the exported weights of a checkpoint (a path ending .pt: the .npz beside
     it) or an .npz. lexicon_sha256: if given, the weights must be for that lexicon."""
@@ -87,6 +150,13 @@ def load(path, seed="best", lexicon_sha256=None) -> ExportedNet:
                               f"python -m grounding_lab.checkpoint export {path}")
     try:
         with np.load(npz, allow_pickle=False) as f:
+            if str(f["format"]) == MODEL_FORMAT and int(f["version"]) == VERSION:
+                net = _load_model(f, npz, seed)
+                if lexicon_sha256 is not None and net.lexicon_sha256 != lexicon_sha256:
+                    raise CheckpointError(f"checkpoint {path} was trained on another lexicon (sha256 "
+                                          f"{net.lexicon_sha256[:12]}... != {lexicon_sha256[:12]}...); retrain it "
+                                          "on this lexicon's dataset")
+                return net
             if str(f["format"]) != FORMAT:
                 raise CheckpointError(f"{npz} is not a {FORMAT} file")
             if int(f["version"]) != VERSION:

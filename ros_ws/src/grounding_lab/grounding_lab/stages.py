@@ -21,9 +21,9 @@ def initial_weights(config, layout=None):
 
 
 def train_stages(dataset, config, lower, upper, progress=None, max_epochs=None, start=None, first_stage=1,
-                 group_datasets=None, group_of=None, **per_network):
+                 group_datasets=None, group_of=None, last_stage=3, **per_network):
     """StageResults for stages first_stage..3; start = (w_in, w_out) to begin from (default:
-    the seeds' initial weights). group_datasets + group_of: network k trains on
+    the seeds' initial weights); last_stage: stop after it. group_datasets + group_of: network k trains on
     group_datasets[group_of[k]] (trainer.train_networks, one call for all); per_network:
     learning_rate / momentum arrays, one value per network (a grid in one call)."""
     trainer.keep_freed_memory()
@@ -32,7 +32,7 @@ def train_stages(dataset, config, lower, upper, progress=None, max_epochs=None, 
     w_in, w_out = initial_weights(config, Layout.of(dataset)) if start is None else start
     noise_gen = generator(10_000_019 + config.first_seed)
     results = []
-    for stage in range(first_stage, 4):
+    for stage in range(first_stage, last_stage + 1):
         patterns, stage_config = stage_patterns(dataset, config, stage, lower, upper)
         step = (lambda n, a, s=stage: progress(s, n, a)) if progress else None
         if group_datasets is not None:

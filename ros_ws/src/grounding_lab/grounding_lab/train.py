@@ -111,6 +111,32 @@ def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, pr
     return metrics
 
 
+def train_model_run(config, out, model, model_config=None, dataset=None):
+    """Any model family of grounding_lab.models through stages I-III for every seed: checkpoint.pt
+    and best.pt carrying the model's name and configuration, metrics.json."""
+    from . import compose, models
+    out = Path(out)
+    dataset = load_dataset(config.data_path) if dataset is None else dataset
+    lower, upper = normalisation_limits(dataset, config)
+    mc = models.model_config(model, model_config, config)
+    if model == "jordan":
+        from dataclasses import replace
+        config = replace(config, hidden=mc["hidden"])
+    by_stage, stages, seconds = compose.full_run(model, dataset, config, mc, lower, upper, None, out)
+    scorer = compose.Scorer(dataset, config, lower, upper)
+    fig = compose.whole_run(model, scorer, mc, by_stage, stages)
+    seeds = seed_list(config)
+    metrics = {"model": model, "model_config": mc, "n_params": models.n_params(by_stage[0]),
+               "config": config.to_dict(), "data": str(config.data_path), "train_seconds": seconds,
+               "stages": {str(i + 1): s for i, s in enumerate(fig["stages"])},
+               "closed_loop_accuracy_per_seed": fig["per_seed"],
+               "closed_loop_accuracy_mean": {k: v["mean"] for k, v in fig["intervals"].items()},
+               "best_seed": seeds[int(np.argmin(stages[-1].mse_end))], "best_seed_criterion": SHIPPED_SEED_CRITERION,
+               "seeds": seeds}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description="Train the Jordan P-RNN through stages I-III for many seeds at once.")
     p.add_argument("--preset", default="default", choices=sorted(PRESETS))
@@ -122,6 +148,10 @@ def main(argv=None):
     p.add_argument("--threads", type=int, help="torch threads (default 1: faster for this tiny net)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--device", choices=("cpu", "cuda"), help="cuda: the torch engine on the GPU (default cpu)")
+    p.add_argument("--model", default="jordan", help="model family (grounding_lab.models: jordan, transfer, "
+                   "mtrnn; docs/models.md); default jordan, the paper's network")
+    p.add_argument("--model-config", default=None, help="JSON object of the model's own settings, e.g. "
+                   "'{\"hidden\": 30}' (each family's DEFAULTS)")
     a = p.parse_args(argv)
     if a.device == "cuda":
         import torch
@@ -129,9 +159,20 @@ def main(argv=None):
             p.exit(2, "grounding_train: --device cuda, but torch sees no CUDA device\n")
     config = get_preset(a.preset, seeds=a.seeds, first_seed=a.first_seed, data_path=a.data,
                         max_epochs=a.max_epochs, num_threads=a.threads, device=a.device)
+    from . import models
+    if a.model not in models.FAMILIES:
+        p.error(f"--model: unknown model {a.model!r}; choose one of {', '.join(sorted(models.FAMILIES))}")
     try:
+        mc = json.loads(a.model_config) if a.model_config else None
+        if a.model != "jordan" or mc:
+            m = train_model_run(config, a.out, a.model, mc)
+            print(f"{a.model} ({m['n_params']} parameters): closed-loop accuracy " + ", ".join(
+                f"{k} {v:.3f}" for k, v in m["closed_loop_accuracy_mean"].items()) +
+                "; converged per stage " + ", ".join(f"{s['converged']}/{s['networks']}" for s in m["stages"].values())
+                + f"; best seed {m['best_seed']} -> {a.out}")
+            return
         m = train_run(config, a.out, show_progress=not a.quiet)
-    except DatasetError as e:
+    except (DatasetError, ValueError) as e:
         p.exit(2, f"grounding_train: {e}\n")
     for s, v in m["stages"].items():
         print(f"stage {s}: {v['seeds_converged']}/{v['seeds']} converged, epochs median {v['epochs_median']:.0f} "

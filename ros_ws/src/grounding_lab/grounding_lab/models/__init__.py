@@ -1,0 +1,104 @@
+"""The model interface: every model family behind one set of functions.
+
+A model family is a module here with
+
+    NAME, ANCHOR                       # its name (grounding_train --model NAME) and why it exists (docs/models.md)
+    DEFAULTS                           # its own configuration (a dict; a checkpoint stores it)
+    init(config, model_config, layout, seeds, dtype) -> params    # {name: (S, ...) tensor}, seed k as alone
+    rollout(params, static, joints, closed_loop, layout, model_config)
+        -> (outputs (T, S, N, n_out), hidden (T, S, N, H))
+    train_stages(dataset, config, model_config, lower, upper, ...) -> [StageParams] for stages I..III
+    train_stage3(params, groups, group_of, config, model_config, ...) -> StageParams   (held-out folds, nulls)
+    numpy_step(p, x, carry) -> (outputs, hidden, carry)             # one seed, one step, no torch (live node)
+
+`static` is (S, N, n_in + 1) (words, features, bias; joints and state 0) and `joints`
+(S, N, 13, J) normalised: one pattern set per network, so seeds x folds x nulls train in one
+batch. The input and output layouts are the Jordan net's (data.Layout) for every model, so
+evaluation, ablations (silencing input groups), nulls and reports need no per-model code:
+they call `rollout` through `run` below. The lexicon's `iterative` field is never an input
+of any model (patterns.py builds the inputs from the words, the features and the joints).
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from . import jordan, mtrnn, transfer
+
+FAMILIES = {m.NAME: m for m in (jordan, transfer, mtrnn)}
+
+
+def get(name):
+    if name not in FAMILIES:
+        raise ValueError(f"unknown model {name!r}; choose one of {sorted(FAMILIES)}")
+    return FAMILIES[name]
+
+
+def model_config(name, overrides=None, config=None):
+    """The family's DEFAULTS with overrides; jordan's hidden size is the Config's."""
+    fam = get(name)
+    mc = dict(fam.DEFAULTS)
+    if name == "jordan" and config is not None:
+        mc["hidden"] = config.hidden
+    unknown = set(overrides or {}) - set(mc)
+    if unknown:
+        raise ValueError(f"model {name!r} has no setting(s) {sorted(unknown)}; it has {sorted(mc)}")
+    mc.update(overrides or {})
+    return mc
+
+
+@dataclass
+class StageParams:
+    """One stage's result for S networks: their parameters and per-network stopping record."""
+    params: dict
+    epochs: np.ndarray
+    converged: np.ndarray
+    mse_start: np.ndarray = None
+    mse_end: np.ndarray = None
+    motor_mse_end: np.ndarray = None
+    curve: np.ndarray = field(default=None)
+
+
+def n_params(params, trained_only=True):
+    """Parameters of one network (one seed): every tensor's size past the seed dimension.
+    Buffers (names starting with '_', data the model keeps such as recorded movements) are not
+    parameters."""
+    return int(sum(v[0].numel() for k, v in params.items() if not (trained_only and k.startswith("_"))))
+
+
+def select(params, rows):
+    return {k: v[rows] for k, v in params.items()}
+
+
+def repeat(params, n):
+    return {k: v.repeat(n, *([1] * (v.dim() - 1))) for k, v in params.items()}
+
+
+def to(params, dtype):
+    return {k: v.to(dtype) for k, v in params.items()}
+
+
+def run(name, params, patterns, closed_loop=True, model_config=None):
+    """Every network on one pattern set (N sequences, the same for all S networks), no grad."""
+    fam = get(name)
+    S = next(iter(params.values())).shape[0]
+    dtype = next(iter(params.values())).dtype
+    static = patterns.static.to(dtype).expand(S, *patterns.static.shape)
+    joints = patterns.joints.to(dtype).expand(S, *patterns.joints.shape)
+    with torch.no_grad():
+        return fam.rollout(params, static, joints, closed_loop, patterns.layout, model_config or fam.DEFAULTS)
+
+
+def numpy_rollout(name, p, x_static, joints0, layout, closed_loop_rows=None):
+    """One seed closed loop in numpy from its static input (n_in,) and start joints (J,): the live
+    node's loop (tests hold it equal to `run`). Returns outputs (T, n_out)."""
+    fam = get(name)
+    from ..data import STEPS
+    joints, state, carry, outs = np.asarray(joints0, float), np.full(layout.n_joint, 0.5), None, []
+    for _ in range(STEPS):
+        x = np.array(x_static[:layout.n_in], float)
+        x[layout.in_joints], x[layout.in_state] = joints, state
+        y, _, carry = fam.numpy_step(p, x, carry)
+        outs.append(y)
+        state = joints = y[layout.out_joints]
+    return np.array(outs)

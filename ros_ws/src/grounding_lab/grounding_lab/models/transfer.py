@@ -1,0 +1,189 @@
+"""`transfer`: grounding transfer through a movement code (Cangelosi & Riga 2006; an action code
+learned from the movement itself).
+
+The generator is the paper's Jordan net, trained exactly as `jordan` in stages I and II (seed k
+has the same weights as jordan's seed k after stage II). What is added is how an abstract word
+reaches it: an abstract word never enters the generator itself; it is carried over to the basic
+action words, as Cangelosi & Riga's higher-order words inherit the grounding of basic ones:
+
+    heard action word a (one-hot over the basic words B, then the abstract words W)
+    effective basic words = a[B] + sum_w a[w] * softmax_b( log p(b | tool) + q_w . code(movement_b) )
+
+- p(b | tool): an affordance model, a softmax regression from what is seen and named of the tool
+  (object word, features) to the basic action word heard with it, learned from the stage II
+  commands (which words were heard with which tool: data, not a rule);
+- code(movement_b): a code of basic action b's own recorded movement (the robot's joints),
+  computed by a learned encoder (a temporal convolution over the joint velocities, pooled over
+  time: the mean and mean square of each channel), the same encoder for every movement;
+- q_w: the abstract word's query, a direction in that code.
+
+Stage III trains the encoder and the queries only (the generator and the affordance model stay
+as stage II left them), from the movement error of the abstract commands. Nothing tells the
+model which movements are iterative: the lexicon's `iterative` field is never read; if a shared
+property of the movements (such as three cycles) is what the abstract words have in common, the
+encoder can make it a direction q_w points to, and a tool never heard with the word then gets
+its own action with that property.
+"""
+import numpy as np
+import torch
+
+from .. import model_steps
+from ..seed import generator
+from . import jordan
+
+NAME = "transfer"
+ANCHOR = ("Cangelosi & Riga 2006 (grounding transfer: higher-order words inherit the grounding of basic "
+          "ones); the movement code: issue 28's 'an action code learned from the movement itself'")
+DEFAULTS = {"hidden": 13, "channels": 8, "kernel": 3, "encoder_init": 0.3, "affordance_epochs": 500,
+            "affordance_lr": 0.05}
+ROUTING = ("w_enc", "b_enc", "q")
+SEED_OFFSET = 1_000_003        # the routing's initial weights come from their own generator
+
+
+def n_basic(dataset):
+    return len(dataset["lexicon"]["actions"])
+
+
+def movements(dataset, lower, upper, dtype):
+    """(B, 13, J) the basic actions' recorded movements, normalised, lexicon order (stage II)."""
+    from ..data import normalise
+    by = {s["action"]: s for s in dataset["sequences"] if s["stage"] == 2}
+    return torch.tensor(np.array([normalise(by[a["name"]]["joints_rad"], lower, upper)
+                                  for a in dataset["lexicon"]["actions"]]), dtype=dtype)
+
+
+def init(config, model_config, layout, seeds, dtype, dataset=None, lower=None, upper=None):
+    p = jordan.init(config, model_config, layout, seeds, dtype)
+    B = layout.n_action - (n_abstract := _n_abstract(layout, dataset))
+    K, k, J = model_config["channels"], model_config["kernel"], layout.n_joint
+    r = model_config["encoder_init"]
+    parts = {"w_aff": [], "w_enc": [], "b_enc": [], "q": []}
+    for s in seeds:
+        g = generator(SEED_OFFSET + s)
+        u = lambda *shape, scale: (torch.rand(*shape, generator=g, dtype=torch.float64) * 2 - 1) * scale
+        parts["w_aff"].append(u(layout.n_object + layout.n_feature + 1, B, scale=config.init_range))
+        parts["w_enc"].append(u(k * J, K, scale=r))
+        parts["b_enc"].append(u(1, K, scale=r))
+        parts["q"].append(u(n_abstract, 2 * K, scale=config.init_range))
+    p.update({n: torch.stack(v).to(dtype) for n, v in parts.items()})
+    moves = movements(dataset, lower, upper, dtype)
+    p["_moves"] = moves.expand(len(seeds), *moves.shape).clone()
+    return p
+
+
+def _n_abstract(layout, dataset):
+    if dataset is None:
+        raise ValueError("the transfer model needs the dataset (its basic actions and their movements)")
+    return len(dataset["lexicon"]["abstract_words"])
+
+
+def codes(params):
+    """(S, B, 2K) each basic action's movement code."""
+    w, b, m = params["w_enc"], params["b_enc"], params["_moves"]
+    k = w.shape[1] // m.shape[-1]
+    v = (m[:, :, 1:] - m[:, :, :-1]) * 10.0                      # velocities, per 1/10 of the joint range
+    L = v.shape[2] - k + 1
+    win = torch.cat([v[:, :, i:i + L] for i in range(k)], -1)     # (S, B, L, kJ)
+    z = torch.tanh(win @ w[:, None] + b[:, None])                 # (S, B, L, K)
+    return torch.cat([z.mean(2), (z * z).mean(2)], -1)
+
+
+def route(params, static, layout):
+    """The effective input: abstract words carried over to the basic words; (S, N, n_in+1)."""
+    B = params["w_aff"].shape[-1]
+    a = static[..., layout.in_action]
+    basic, abstract = a[..., :B], a[..., B:]
+    tool = torch.cat([static[..., layout.in_object], static[..., layout.in_features],
+                      torch.ones_like(static[..., :1])], -1)
+    logp = torch.log_softmax(tool @ params["w_aff"], -1)                   # (S, N, B)
+    score = params["q"] @ codes(params).transpose(1, 2)                   # (S, W, B)
+    alpha = torch.softmax(logp[:, :, None, :] + score[:, None], -1)       # (S, N, W, B)
+    eff = basic + (abstract[..., None] * alpha).sum(2)
+    x = static.clone()
+    x[..., layout.in_action] = torch.cat([eff, torch.zeros_like(abstract)], -1)
+    return x
+
+
+def rollout(params, static, joints, closed_loop, layout, model_config=None):
+    return jordan.rollout(params, route(params, static, layout), joints, closed_loop, layout)
+
+
+def affordance_loss(params, tool_in, label):
+    """(S,) cross-entropy of the heard basic word given the tool, over the stage II commands."""
+    logp = torch.log_softmax(tool_in @ params["w_aff"], -1)               # (S, N, B)
+    return -logp.gather(-1, label.expand(logp.shape[0], -1)[..., None]).squeeze(-1).mean(-1)
+
+
+def train_affordance(params, patterns, model_config):
+    """p(basic word | tool) from the stage II commands (words heard with each tool), Adam."""
+    lay = patterns.layout
+    B = params["w_aff"].shape[-1]
+    st = patterns.static.to(params["w_aff"].dtype)
+    tool_in = torch.cat([st[:, lay.in_object], st[:, lay.in_features], torch.ones(st.shape[0], 1, dtype=st.dtype)], -1)
+    label = st[:, lay.in_action][:, :B].argmax(-1)
+    w = params["w_aff"].detach().clone().requires_grad_(True)
+    opt = torch.optim.Adam([w], lr=model_config["affordance_lr"])
+    for _ in range(model_config["affordance_epochs"]):
+        opt.zero_grad()
+        affordance_loss({"w_aff": w}, tool_in[None], label[None]).sum().backward()
+        opt.step()
+    return dict(params, w_aff=w.detach())
+
+
+def _abstract_rows(pats):
+    """Stage III's training set as the routing sees it: its abstract commands. The generator stays
+    fixed in stage III, so the basic commands' movements cannot change (their error is the stage II
+    one) and only the abstract commands carry a gradient; the generator never hears an abstract
+    word, so their action-word output (which would name the abstract word) carries no error."""
+    import copy
+    rows = [n for n, s in enumerate(pats.stage) if s == 3]
+    p = copy.copy(pats)
+    for k in ("static", "joints", "targets", "mask"):
+        setattr(p, k, getattr(pats, k)[rows].clone())
+    for k in ("names", "actions", "tools", "iterative", "stage"):
+        setattr(p, k, [getattr(pats, k)[n] for n in rows])
+    p.mask[:, pats.layout.outputs["action"]] = 0.0
+    return p
+
+
+def train_stages(dataset, config, model_config, lower, upper, max_epochs=None, start=None, first_stage=1,
+                 group_datasets=None, group_of=None):
+    from .. import data as data_mod
+    from ..stage_one import stage_patterns
+    from ..trainer import seed_list
+    dtype = getattr(torch, config.dtype)
+    layout = data_mod.Layout.of(dataset)
+    seeds = seed_list(config)
+    p0 = init(config, model_config, layout, seeds, dtype, dataset, lower, upper)
+    out = []
+    if first_stage <= 2:
+        gen = jordan.train_stages(dataset, config, model_config, lower, upper, max_epochs, start, first_stage,
+                                  last_stage=2)
+        for r in gen:
+            p = dict(start or p0, w_in=r.params["w_in"], w_out=r.params["w_out"])
+            r.params = p
+            out.append(r)
+        pats2, _ = stage_patterns(dataset, config, 2, lower, upper)
+        out[-1].params = train_affordance(out[-1].params, pats2, model_config)
+        start = out[-1].params
+    pats3, cfg3 = stage_patterns(dataset, config, 3, lower, upper)
+    out.append(train_stage3(start, [pats3], np.zeros(len(seeds), int), cfg3, model_config, max_epochs))
+    return out
+
+
+def train_stage3(params, groups, group_of, config, model_config, max_epochs=None):
+    from . import StageParams
+    from .torch_train import pack, train
+    dtype = params["w_in"].dtype
+    groups = [_abstract_rows(g) for g in groups]
+    static, joints, targets, mask, count = pack(groups, group_of, dtype)
+    layout = groups[0].layout
+    ro = lambda p, s, j, c: rollout(p, s, j, c, layout)
+    p, rec = train(ro, params, ROUTING, static, joints, targets, mask, count, config, config.closed_loop_training,
+                   layout, max_epochs)
+    return StageParams(p, **rec)
+
+
+def numpy_step(p, x, carry=None):
+    """One step in numpy (model_steps.transfer, the live node's)."""
+    return model_steps.transfer(p, x, carry)

@@ -1,0 +1,131 @@
+"""The model interface (grounding_lab.models): every family's torch rollout equals its numpy step
+(the live node's), jordan behind the interface is model.py's network, checkpoints carry the model
+name and configuration and older ones still read, and no model reads the lexicon's `iterative`."""
+import copy
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from grounding_lab import checkpoint, compose, model, models, numpy_net
+from grounding_lab.config import get_preset
+from grounding_lab.data import Layout, load_dataset, normalisation_limits, stage_sequences
+from grounding_lab.patterns import build_patterns
+
+ROOT = Path(__file__).resolve().parents[2]
+
+M2M = ROOT / "data" / "dataset_many_to_many.json"
+
+
+@pytest.fixture(scope="module")
+def m2m():
+    if not M2M.is_file():
+        pytest.skip("data/dataset_many_to_many.json is absent")
+    d = load_dataset(M2M)
+    cfg = replace(get_preset("default", data_path=str(M2M)), seeds=2, dtype="float64")
+    lo, hi = normalisation_limits(d, cfg)
+    return d, cfg, lo, hi
+
+
+def init(name, d, cfg, lo, hi, seeds=(0, 1)):
+    mc = models.model_config(name, config=cfg)
+    extra = {} if name == "jordan" else dict(dataset=d, lower=lo, upper=hi)
+    return models.get(name).init(cfg, mc, Layout.of(d), list(seeds), torch.float64, **extra), mc
+
+
+@pytest.mark.parametrize("name", sorted(models.FAMILIES))
+def test_numpy_step_equals_torch_rollout(m2m, name):
+    d, cfg, lo, hi = m2m
+    p, mc = init(name, d, cfg, lo, hi)
+    # perturb so that no unit sits at its initial symmetry
+    g = torch.Generator().manual_seed(5)
+    p = {k: v + (0 if k.startswith("_") else 0.3 * torch.randn(v.shape, generator=g, dtype=v.dtype))
+         for k, v in p.items()}
+    pats = build_patterns(d, stage_sequences(d, (2, 3)), cfg, lo, hi)
+    y, _ = models.run(name, p, pats, True, mc)
+    lay = pats.layout
+    for k in (0, 1):
+        pk = {a: b[k].numpy() for a, b in p.items()}
+        for n in (0, 7, 13, 23):
+            yn = models.numpy_rollout(name, pk, pats.static[n].numpy(), pats.joints[n, 0].numpy(), lay)
+            assert np.abs(yn - y[:, k, n].numpy()).max() < 1e-12
+
+
+def test_jordan_behind_the_interface_is_model_rollout(m2m):
+    d, cfg, lo, hi = m2m
+    p, mc = init("jordan", d, cfg, lo, hi)
+    pats = build_patterns(d, stage_sequences(d, (2, 3)), cfg, lo, hi)
+    for closed in (True, False):
+        y, h = models.run("jordan", p, pats, closed, mc)
+        y2, h2 = model.rollout(p["w_in"], p["w_out"], pats.static, pats.joints, closed, layout=pats.layout)
+        assert torch.equal(y, y2) and torch.equal(h, h2)
+
+
+@pytest.mark.parametrize("name", sorted(models.FAMILIES))
+def test_iterative_is_never_an_input(m2m, name):
+    """Flipping every action's `iterative` field leaves every model's input and output unchanged."""
+    d, cfg, lo, hi = m2m
+    flipped = copy.deepcopy(d)
+    for s in flipped["sequences"]:
+        s["iterative"] = not s["iterative"]
+    for a in flipped["lexicon"]["actions"]:
+        a["iterative"] = not a["iterative"]
+    p, mc = init(name, d, cfg, lo, hi)
+    pf, _ = init(name, flipped, cfg, lo, hi)
+    a = build_patterns(d, stage_sequences(d, (2, 3)), cfg, lo, hi)
+    b = build_patterns(flipped, stage_sequences(flipped, (2, 3)), cfg, lo, hi)
+    assert torch.equal(a.static, b.static) and torch.equal(a.joints, b.joints) and torch.equal(a.targets, b.targets)
+    assert torch.equal(models.run(name, p, a, True, mc)[0], models.run(name, pf, b, True, mc)[0])
+
+
+@pytest.mark.parametrize("name", ["transfer", "mtrnn"])
+def test_training_lowers_the_error_and_checkpoint_carries_the_model(m2m, name, tmp_path):
+    d, cfg, lo, hi = m2m
+    cfg = replace(cfg, max_epochs=40, dtype="float32")
+    mc = models.model_config(name, config=cfg)
+    by_stage, stages, _ = compose.full_run(name, d, cfg, mc, lo, hi, 40, tmp_path)
+    assert all(np.all(r.mse_end < r.mse_start) for r in stages)
+    blob = checkpoint.read(tmp_path / "checkpoint.pt", d["lexicon"])
+    assert checkpoint.model_of(blob) == (name, mc)
+    got = checkpoint.stage_params(blob, 3)
+    assert set(got) == set(by_stage[3])
+    with pytest.raises(checkpoint.CheckpointError, match="not a Jordan net"):
+        checkpoint.load(tmp_path / "checkpoint.pt")
+    net = numpy_net.load(tmp_path / "best.pt", lexicon_sha256=d["lexicon_sha256"])
+    assert isinstance(net, numpy_net.ExportedModel) and net.model == name
+    pats = build_patterns(d, stage_sequences(d, (3,)), replace(cfg, dtype="float64"), lo, hi)
+    k = blob["seeds"].index(net.seed)
+    y, _ = models.run(name, models.to(models.select(got, slice(k, k + 1)), torch.float64), pats, True, mc)
+    lay = pats.layout
+    for n in (0, 5):       # the live loop: the export stepped with its state units fed back
+        x = pats.static[n, :lay.n_in].numpy().copy()
+        joints, state = pats.joints[n, 0].numpy(), np.full(lay.n_joint, 0.5)
+        for t in range(12):
+            x[lay.in_joints], x[lay.in_state] = joints, state
+            out, _ = net.step(x)
+            assert np.abs(out - y[t, 0, n].numpy()).max() < 1e-9
+            state = joints = out[lay.out_joints]
+
+
+def test_older_checkpoints_read_as_jordan():
+    blob = checkpoint.read(ROOT / "models" / "default.pt")
+    assert checkpoint.model_of(blob) == ("jordan", {"hidden": blob["config"]["hidden"]})
+    assert set(checkpoint.stage_params(blob, 3)) == {"w_in", "w_out"}
+
+
+def test_size_matched_jordan(m2m):
+    d, cfg, lo, hi = m2m
+    lay = Layout.of(d)
+    spec = compose.model_list("jordan,mtrnn,jordan_matched", lay, d, cfg)
+    sizes = {}
+    for name, mc in spec:
+        p, _ = init(name, d, replace(cfg, hidden=mc.get("hidden", cfg.hidden)), lo, hi, seeds=(0,))
+        if name == "jordan":
+            p = models.get("jordan").init(cfg, mc, lay, [0], torch.float64)
+        sizes[compose.label(name, mc)] = models.n_params(p)
+    matched = [k for k in sizes if k.startswith("jordan_h")]
+    assert len(matched) == 1
+    step = lay.n_in + 1 + lay.n_out          # one more hidden unit
+    assert abs(sizes[matched[0]] - sizes["mtrnn"]) <= step / 2
