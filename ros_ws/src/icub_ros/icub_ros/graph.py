@@ -44,7 +44,9 @@ def main(argv=None) -> int:
     elif argv == ['params-file']:
         print(params_file())
     else:
-        print('usage: python -m icub_ros.graph {nodes,params-file}', file=sys.stderr)
+        given = ' '.join(argv) or 'nothing'
+        print(f"icub_ros.graph: takes 'nodes' or 'params-file', not {given!r} "
+              '(usage: python -m icub_ros.graph {nodes,params-file})', file=sys.stderr)
         return 2
     return 0
 
