@@ -8,6 +8,13 @@ all three stages: stage I (language silent), stage II (action word + object word
 stage III (abstract word + object word). The file format is docs/dataset.md. Writing is
 deterministic (same lexicon and code, same bytes) and atomic (a temporary file renamed
 into place), so a failed run never leaves half a file.
+
+Portable recording: run as a program, it records under PORTABLE_ENV, which pins the code
+paths that libraries otherwise pick by the CPU (OpenBLAS's kernels, numpy's SIMD loops,
+glibc's FMA/AVX variants of sin, cos, exp...). Each of them alone moves the joints by up to
+6e-5 rad on one machine. A file whose name data/canonical.sha256 lists is never overwritten
+by a recording that differs from it for the same lexicon: the new one is written beside it
+(dataset_v1.<sha>.json) with its largest difference printed.
 """
 from __future__ import annotations
 
@@ -24,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .canonical import CANONICAL_DIGESTS, canonical_digests, sha256_of
 from .features import feature_table
 from .kinematics import ArmKinematics, IKSettings
 from .lexicon import Lexicon, LexiconError, load_lexicon, repo_root
@@ -39,6 +47,16 @@ DECIMALS = 6                 # radians to a micro-radian: far below what the net
 STAGE_PRE_LINGUISTIC, STAGE_LINGUISTIC_PERCEPTUAL, STAGE_LINGUISTIC_ABSTRACT = 1, 2, 3
 DEFAULT_OUTPUT = Path('data') / 'dataset_v1.json'
 DEFAULT_FIGURE = Path('data') / 'trajectories.png'
+# The portable recording's environment (read when the libraries load, so set before the
+# process starts): the x86-64-v2 level everywhere, whatever the CPU offers beyond it.
+PORTABLE_ENV = {
+    'OPENBLAS_CORETYPE': 'Nehalem',            # one set of BLAS/LAPACK kernels on every CPU
+    'OPENBLAS_NUM_THREADS': '1',               # and one summation order
+    'NPY_DISABLE_CPU_FEATURES': 'X86_V3 X86_V4 AVX512_ICL AVX512_SPR',   # numpy's baseline loops
+    'GLIBC_TUNABLES': 'glibc.cpu.hwcaps=-AVX,-AVX2,-FMA,-FMA4,-AVX512F',   # libm's SSE2 variants
+}
+PORTABLE_MARK = 'ICUB_PORTABLE_RECORDING'
+JOINT_TOLERANCE_RAD = 5e-4   # what another machine's recording may differ by (measured: 7.1e-5)
 
 
 @dataclass(frozen=True)
@@ -301,6 +319,47 @@ def summary(recorded: RecordedLexicon, dataset: dict) -> dict:
     }
 
 
+def largest_joint_difference(a: dict, b: dict) -> float:
+    """The largest |joints_rad| difference of two data sets of the same sequences."""
+    if len(a['sequences']) != len(b['sequences']):
+        return math.inf
+    return max(float(np.abs(np.asarray(x['joints_rad']) - np.asarray(y['joints_rad'])).max())
+               for x, y in zip(a['sequences'], b['sequences']))
+
+
+def portable_environ(environ=os.environ) -> dict:
+    """environ with PORTABLE_ENV (a user's own GLIBC_TUNABLES are kept after ours)."""
+    env = dict(environ, **PORTABLE_ENV, **{PORTABLE_MARK: '1'})
+    if environ.get('GLIBC_TUNABLES'):
+        env['GLIBC_TUNABLES'] = f"{PORTABLE_ENV['GLIBC_TUNABLES']}:{environ['GLIBC_TUNABLES']}"
+    return env
+
+
+def recording_is_portable() -> bool:
+    return all(os.environ.get(k, '').startswith(v) for k, v in PORTABLE_ENV.items())
+
+
+def place_output(output: Path, text: str) -> tuple[Path, str | None]:
+    """Where a recording goes, and a note for the user. A canonical file is only replaced by
+    the same bytes, or by a recording of another lexicon (a data change, said so); a
+    recording of the same lexicon that differs goes beside it, named by its sha256."""
+    canonical = canonical_digests().get(output.name)
+    if canonical is None or not output.is_file() or sha256_of(output) != canonical:
+        return output, None
+    new_sha = hashlib.sha256(text.encode()).hexdigest()
+    if new_sha == canonical:
+        return output, f'reproduced the canonical {output} exactly (sha256 {canonical[:12]})'
+    old = json.loads(output.read_text())
+    new = json.loads(text)
+    if old.get('lexicon_sha256') != new.get('lexicon_sha256'):
+        return output, (f'{output} now holds a new lexicon\'s data set: not the canonical one '
+                        f'{canonical[:12]} that results/ was made from (update {CANONICAL_DIGESTS} to make it so)')
+    aside = output.with_name(f'{output.stem}.{new_sha[:12]}{output.suffix}')
+    return aside, (f'this machine\'s recording differs from the canonical {output} (largest joint difference '
+                   f'{largest_joint_difference(old, new):.2g} rad; tolerance {JOINT_TOLERANCE_RAD:g}): wrote {aside}, '
+                   f'the canonical file is unchanged')
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='python -m icub_sim.dataset', description=__doc__.split('\n')[0])
     parser.add_argument('--lexicon', type=Path, default=None,
@@ -317,14 +376,22 @@ def main(argv=None) -> int:
         print(f'make_dataset: {err}', file=sys.stderr)
         return 1
     dataset = build_dataset(recorded)
-    write_atomic(args.output, dumps(dataset).encode())
-    if args.figure:
+    text = dumps(dataset)
+    output, note = place_output(args.output, text)
+    write_atomic(output, text.encode())
+    if args.figure and output == args.output:
         plot_trajectories(recorded, Path(args.figure))
-    report = {'output': str(args.output), **summary(recorded, dataset),
+    if note:
+        print(f'make_dataset: {note}', file=sys.stderr)
+    report = {'output': str(output), 'sha256': hashlib.sha256(text.encode()).hexdigest(),
+              'portable_recording': recording_is_portable(), **summary(recorded, dataset),
               'seconds': round(time.monotonic() - started, 1)}
     print(json.dumps(report))
     return 0
 
 
 if __name__ == '__main__':
+    # Start again under the portable environment: the libraries read it when they load.
+    if os.environ.get(PORTABLE_MARK) != '1':
+        os.execve(sys.executable, [sys.executable, '-m', 'icub_sim.dataset', *sys.argv[1:]], portable_environ())
     sys.exit(main())
