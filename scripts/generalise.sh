@@ -4,7 +4,9 @@
 # tools' abstract commands, basic pairs where the lexicon allows them), accuracy and
 # language/vision ablations there, words learned later (stage IV with/without rehearsal, from
 # scratch), cost against lexicon size (12, 24, 48 tools), and the shipped many-to-many model
-# (models/many_to_many.pt + .npz: the many-to-many full run). Trainings run under nice 10.
+# (models/many_to_many.pt + .npz: the many-to-many full run); first, every model family of
+# grounding_lab.models on held-out commands (grounding_lab.compose: docs/models.md), whose figure
+# and goals open the report. Trainings run under nice 10.
 #
 #   scripts/generalise.sh                  # 25 seeds; held-out folds up to 600 epochs per stage,
 #                                          # the many-to-many full run up to 1,500 (the budget the shared
@@ -14,9 +16,13 @@
 #   scripts/generalise.sh --report-only    # rewrite DIR/report.md from the JSON already there
 #   scripts/generalise.sh --fold-epochs N  # full run: the held-out folds' cap per stage (600; 0: the preset's)
 #   scripts/generalise.sh --m2m-full-epochs N  # the many-to-many full run's cap (default 1500; 0: the preset's)
+#   scripts/generalise.sh --models-only    # only the model families (then the report)
+#   scripts/generalise.sh --models LIST    # which families (default jordan,transfer,mtrnn,jordan_matched)
+#   scripts/generalise.sh --seeds N        # the model families' seeds (default 25)
 set -euo pipefail
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
-quick=0; out=""; report_only=0; fold_cap=600; m2m_cap=1500
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
+quick=0; out=""; report_only=0; fold_cap=600; m2m_cap=1500; models_only=0
+model_list=jordan,transfer,mtrnn,jordan_matched; model_seeds=25
 while [[ $# -gt 0 ]]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -25,8 +31,11 @@ while [[ $# -gt 0 ]]; do
     --report-only) report_only=1 ;;
     --fold-epochs) fold_cap="${2:-}"; shift ;;
     --m2m-full-epochs) m2m_cap="${2:-}"; shift ;;
+    --models-only) models_only=1 ;;
+    --models) model_list="${2:-}"; shift ;;
+    --seeds) model_seeds="${2:-}"; shift ;;
     *) echo "generalise.sh: unknown argument $1 (use --quick, --out DIR, --report-only, --fold-epochs N," \
-         "--m2m-full-epochs N, --help)" >&2; exit 2 ;;
+         "--m2m-full-epochs N, --models-only, --models LIST, --seeds N, --help)" >&2; exit 2 ;;
   esac
   shift
 done
@@ -43,12 +52,21 @@ else
   m2m_full=(); [[ "$m2m_cap" == 0 ]] || m2m_full=(--full-max-epochs "$m2m_cap")
 fi
 PY="$ROOT/.venv/bin/python"
+[[ "$model_seeds" =~ ^[0-9]+$ ]] || { echo "generalise.sh: --seeds takes a whole number, not '$model_seeds'" >&2; exit 2; }
 if [[ "$report_only" == 0 ]]; then
   bash scripts/setup.sh
   [[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh
   [[ -f data/dataset_many_to_many.json ]] || bash scripts/make_dataset.sh --lexicon data/lexicon_many_to_many.json \
       --output data/dataset_many_to_many.json --figure ""
   mkdir -p "$out"
+  echo "== every model family ($model_list) on held-out commands: many-to-many lexicon, then the paper's (nice 10)"
+  if [[ "$quick" == 1 ]]; then msize=(--quick --splits loo); else msize=(--seeds "$model_seeds"); fi
+  for lex in many_to_many:data/dataset_many_to_many.json paper:data/dataset_v1.json; do
+    nice -n 10 "$PY" -m grounding_lab.compose --data "${lex#*:}" --out "$out/models/${lex%%:*}" \
+        --models "$model_list" "${msize[@]}" 2>&1 | sed -u "s/^/[models ${lex%%:*}] /"
+  done
+fi
+if [[ "$report_only" == 0 && "$models_only" == 0 ]]; then
   echo "== held-out commands, paper lexicon | many-to-many lexicon (full run + leave-one-out, then the other"
   echo "   splits from the saved full run in a process of their own; nice 10)"
   split_rest() {  # $1 data, $2 out dir, rest: options; the full run must be saved already

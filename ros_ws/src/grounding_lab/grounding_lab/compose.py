@@ -95,6 +95,9 @@ def shuffled(dataset, held, seed):
     return out
 
 
+_GENERATORS = {}      # jordan's stages I, II per (data, config, hidden): the transfer model's generator
+
+
 def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None):
     """Stages I-III of every seed; [init params, after I, after II, after III] and the records."""
     fam = models.get(name)
@@ -102,7 +105,11 @@ def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None):
     extra = {} if name == "jordan" else dict(dataset=dataset, lower=lower, upper=upper)
     init = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), **extra)
     t0 = time.perf_counter()
-    stages = fam.train_stages(dataset, config, mc, lower, upper, max_epochs)
+    gen_key = (dataset["lexicon_sha256"], repr(config), mc["hidden"] if "hidden" in mc else None, max_epochs)
+    extra = {"generator_stages": _GENERATORS[gen_key]} if name == "transfer" and gen_key in _GENERATORS else {}
+    stages = fam.train_stages(dataset, config, mc, lower, upper, max_epochs, **extra)
+    if name == "jordan":
+        _GENERATORS[gen_key] = stages[:2]
     seconds = time.perf_counter() - t0
     if out_dir is not None:
         save_run(out_dir, name, mc, config, dataset, lower, upper, stages)

@@ -25,8 +25,8 @@ def movement_codes(p):
     v = (m[:, 1:] - m[:, :-1]) * 10.0
     L = v.shape[1] - k + 1
     win = np.concatenate([v[:, i:i + L] for i in range(k)], -1)
-    z = np.tanh(win @ w + b)
-    return np.concatenate([z.mean(1), (z * z).mean(1)], -1)
+    z = win @ w + b
+    return np.concatenate([np.tanh(z).mean(1), np.log1p((z * z).mean(1))], -1)
 
 
 def transfer(p, x, carry=None):
@@ -38,7 +38,8 @@ def transfer(p, x, carry=None):
     a = x[:A]
     z = np.concatenate([x[A + J:A + J + OF], [1.0]]) @ p["w_aff"]
     logp = z - z.max() - np.log(np.exp(z - z.max()).sum())
-    lg = logp[None] + p["q"] @ carry["codes"].T
+    bound = float(p["_bound"])
+    lg = logp[None] + bound * np.tanh(p["q"] @ carry["codes"].T / bound)
     alpha = np.exp(lg - lg.max(-1, keepdims=True))
     alpha /= alpha.sum(-1, keepdims=True)
     x = np.array(x, float)

@@ -15,7 +15,9 @@ action words, as Cangelosi & Riga's higher-order words inherit the grounding of 
 - code(movement_b): a code of basic action b's own recorded movement (the robot's joints),
   computed by a learned encoder (a temporal convolution over the joint velocities, pooled over
   time: the mean and mean square of each channel), the same encoder for every movement;
-- q_w: the abstract word's query, a direction in that code.
+- q_w: the abstract word's query, a direction in that code; its score is bounded (query_bound x
+  tanh(q_w . code / query_bound)), so a query chooses among what the tool affords and cannot
+  override the affordance model.
 
 Stage III trains the encoder and the queries only (the generator and the affordance model stay
 as stage II left them), from the movement error of the abstract commands. Nothing tells the
@@ -34,8 +36,8 @@ from . import jordan
 NAME = "transfer"
 ANCHOR = ("Cangelosi & Riga 2006 (grounding transfer: higher-order words inherit the grounding of basic "
           "ones); the movement code: issue 28's 'an action code learned from the movement itself'")
-DEFAULTS = {"hidden": 13, "channels": 8, "kernel": 3, "encoder_init": 0.3, "affordance_epochs": 500,
-            "affordance_lr": 0.05}
+DEFAULTS = {"hidden": 13, "channels": 8, "kernel": 3, "encoder_init": 0.3, "affordance_epochs": 2000,
+            "affordance_lr": 0.1, "query_bound": 3.0}
 ROUTING = ("w_enc", "b_enc", "q")
 SEED_OFFSET = 1_000_003        # the routing's initial weights come from their own generator
 
@@ -68,6 +70,7 @@ def init(config, model_config, layout, seeds, dtype, dataset=None, lower=None, u
     p.update({n: torch.stack(v).to(dtype) for n, v in parts.items()})
     moves = movements(dataset, lower, upper, dtype)
     p["_moves"] = moves.expand(len(seeds), *moves.shape).clone()
+    p["_bound"] = torch.full((len(seeds),), float(model_config["query_bound"]), dtype=dtype)
     return p
 
 
@@ -84,8 +87,8 @@ def codes(params):
     v = (m[:, :, 1:] - m[:, :, :-1]) * 10.0                      # velocities, per 1/10 of the joint range
     L = v.shape[2] - k + 1
     win = torch.cat([v[:, :, i:i + L] for i in range(k)], -1)     # (S, B, L, kJ)
-    z = torch.tanh(win @ w[:, None] + b[:, None])                 # (S, B, L, K)
-    return torch.cat([z.mean(2), (z * z).mean(2)], -1)
+    z = win @ w[:, None] + b[:, None]                             # (S, B, L, K)
+    return torch.cat([torch.tanh(z).mean(2), torch.log1p((z * z).mean(2))], -1)
 
 
 def route(params, static, layout):
@@ -96,7 +99,8 @@ def route(params, static, layout):
     tool = torch.cat([static[..., layout.in_object], static[..., layout.in_features],
                       torch.ones_like(static[..., :1])], -1)
     logp = torch.log_softmax(tool @ params["w_aff"], -1)                   # (S, N, B)
-    score = params["q"] @ codes(params).transpose(1, 2)                   # (S, W, B)
+    bound = params["_bound"][:, None, None]
+    score = bound * torch.tanh(params["q"] @ codes(params).transpose(1, 2) / bound)     # (S, W, B)
     alpha = torch.softmax(logp[:, :, None, :] + score[:, None], -1)       # (S, N, W, B)
     eff = basic + (abstract[..., None] * alpha).sum(2)
     x = static.clone()
@@ -147,7 +151,9 @@ def _abstract_rows(pats):
 
 
 def train_stages(dataset, config, model_config, lower, upper, max_epochs=None, start=None, first_stage=1,
-                 group_datasets=None, group_of=None):
+                 group_datasets=None, group_of=None, generator_stages=None):
+    """generator_stages: jordan's StageParams of stages I and II for the same seeds and config (a jordan
+    run of the same sweep), instead of training the same generator again."""
     from .. import data as data_mod
     from ..stage_one import stage_patterns
     from ..trainer import seed_list
@@ -157,8 +163,10 @@ def train_stages(dataset, config, model_config, lower, upper, max_epochs=None, s
     p0 = init(config, model_config, layout, seeds, dtype, dataset, lower, upper)
     out = []
     if first_stage <= 2:
-        gen = jordan.train_stages(dataset, config, model_config, lower, upper, max_epochs, start, first_stage,
-                                  last_stage=2)
+        gen = generator_stages or jordan.train_stages(dataset, config, model_config, lower, upper, max_epochs, start,
+                                                      first_stage, last_stage=2)
+        import copy
+        gen = [copy.copy(r) for r in gen]
         for r in gen:
             p = dict(start or p0, w_in=r.params["w_in"], w_out=r.params["w_out"])
             r.params = p
