@@ -1,50 +1,90 @@
 #!/usr/bin/env bash
-# Reproduce every network result in results/: setup, dataset (only if data/dataset_v1.json is
-# missing), then grounding_lab.evidence (the default preset with both stage I versions and the
-# paper preset, 25 seeds each, each with its three null models; the paper preset's
-# learning-rate x momentum grid; per-seed figures and paired tests), the per-preset
+# Reproduce every network result in results/: setup, then grounding_lab.evidence (the default
+# preset with both stage I versions and the paper preset, 25 seeds each, each with its three null
+# models, each judged again under two perturbations, the native build and jittered joints; the
+# paper preset's learning-rate x momentum grid; per-seed figures and paired tests), the per-preset
 # evaluations (figures, reports) and results/report.md with the claims table.
 #
-#   scripts/reproduce.sh                 # full: 25 seeds, up to 10,000 epochs per stage (<= 20 min)
-#   scripts/reproduce.sh --quick         # CI: 3 seeds, 300 epochs, 2 grid points, into runs/quick
+#   scripts/reproduce.sh                 # full: 25 seeds, up to 10,000 epochs per stage
+#   scripts/reproduce.sh --quick         # CI size: 3 seeds, 300 epochs, 2 grid points, into runs/quick
+#   scripts/reproduce.sh --verify        # run everything into a temporary folder, compare with results/
+#                                        # (with --quick: with results/quick, what CI checks)
 #   scripts/reproduce.sh --out DIR       # write the results somewhere else
+#   scripts/reproduce.sh --data FILE     # train on another data set (results/ is made only from the
+#                                        # canonical one, data/canonical.sha256, unless --data says so)
+#   scripts/reproduce.sh --fast          # the native fused build (faster; its figures differ by CPU)
 set -euo pipefail
 
-usage() { sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
 quick=0
+verify=0
 out=""
+data=""
+fast=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --quick) quick=1 ;;
-    --out) out="$2"; shift ;;
-    *) echo "reproduce.sh: unknown argument $1 (use --quick, --out DIR, --help)" >&2; exit 2 ;;
+    --verify) verify=1 ;;
+    --fast) fast=1 ;;
+    --out|--data)
+      [[ $# -ge 2 ]] || { echo "reproduce.sh: $1 needs a value" >&2; exit 2; }
+      [[ "$1" == --out ]] && out="$2" || data="$2"; shift ;;
+    *) echo "reproduce.sh: unknown argument $1 (use --quick, --verify, --out DIR, --data FILE, --fast, --help)" >&2; exit 2 ;;
   esac
   shift
 done
+if [[ "$verify" == 1 && -n "$out" ]]; then
+  echo "reproduce.sh: --verify writes to a temporary folder and compares it with results/; it takes no --out" >&2; exit 2
+fi
 
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"
 if [[ "$quick" == 1 ]]; then
-  out="${out:-runs/quick}"; evidence_args=(--quick)
+  # --quick writes runs/quick; --quick --verify compares with the committed results/quick
+  reference="results/quick"; default_out="runs/quick"; evidence_args=(--quick)
 else
-  out="${out:-results}"; evidence_args=()
+  reference="results"; default_out="results"; evidence_args=()
 fi
+if [[ "$verify" == 1 ]]; then
+  out="$(mktemp -d "${TMPDIR:-/tmp}/reproduce-verify.XXXXXX")"
+  [[ -f "$reference/evidence.json" ]] \
+    || { echo "reproduce.sh: $reference/evidence.json does not exist: nothing to verify (run without --verify first)" >&2; exit 2; }
+fi
+out="${out:-$default_out}"
+[[ "$fast" == 1 ]] && export GROUNDING_LAB_BUILD=native
 
 bash scripts/setup.sh
-[[ -f data/dataset_v1.json ]] || bash scripts/make_dataset.sh
+if [[ -n "$data" ]]; then
+  [[ -f "$data" ]] || { echo "reproduce.sh: data set $data does not exist" >&2; exit 2; }
+else
+  data="data/dataset_v1.json"
+  [[ -f "$data" ]] || bash scripts/make_dataset.sh
+  # results/ comes from the canonical data set only: say so in one line rather than write figures
+  # that nobody can reproduce.
+  python -m grounding_lab.provenance check "$data" \
+    || { echo "reproduce.sh: refusing to write $out from it; name a data set with --data to train on it anyway" >&2; exit 2; }
+fi
+evidence_args+=(--data "$data")
 
 mkdir -p "$out"
-echo "== training and measuring every condition (grounding_lab.evidence), one process per part, nice 10"
-# The parts are independent: one process each, so every core works; nice 10 so that other
-# people's work on the machine comes first.
+echo "== training and measuring every condition (grounding_lab.evidence) into $out, one process per part, nice 10"
+echo "   $(python -m grounding_lab.provenance show "$data" | python -c 'import json,sys; from grounding_lab.provenance import label; print(label(json.load(sys.stdin)))')"
+# The parts are independent: one process each, so every core works; nice 10 keeps interactive
+# work responsive. The perturbations train every preset again (native build, jittered joints).
 pids=()
-for part in default_paired default_split paper grid; do
-  nice -n 10 python -m grounding_lab.evidence --out "$out" --part "$part" "${evidence_args[@]}" 2>&1 \
-    | sed -u "s/^/[$part] /" &
+start_part() {
+  local tag="$1"; shift
+  nice -n 10 python -m grounding_lab.evidence --out "$out" "$@" "${evidence_args[@]}" 2>&1 | sed -u "s/^/[$tag] /" &
   pids+=($!)
+}
+for part in default_paired default_split paper grid; do start_part "$part" --part "$part"; done
+for part in default_paired default_split paper; do
+  for kind in native jitter; do start_part "$part.$kind" --part "$part" --perturb "$kind"; done
 done
-for pid in "${pids[@]}"; do wait "$pid"; done
+failed=0
+for pid in "${pids[@]}"; do wait "$pid" || failed=1; done
+[[ "$failed" == 0 ]] || { echo "reproduce.sh: a part failed (its lines above say why)" >&2; exit 1; }
 python -m grounding_lab.evidence --out "$out" --part merge "${evidence_args[@]}"
 default_run="$(python -m grounding_lab.evidence --out "$out" --part default-run)"
 for preset in default paper; do
@@ -56,3 +96,6 @@ for preset in default paper; do
 done
 python -m grounding_lab.summary "$out" default paper
 echo "== wrote $out/report.md, $out/metrics.json and $out/evidence.json"
+if [[ "$verify" == 1 ]]; then
+  exec python -m grounding_lab.verify "$reference" "$out"
+fi

@@ -29,11 +29,15 @@ def test_report_on_tiny_run(tiny_run):
     assert r["accuracy"]["after_III"]["closed_loop"]["among_all"] > 0.5
 
 
-def test_quick_reproduce(tmp_path):
-    env = dict(os.environ)
-    r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--quick", "--out", str(tmp_path)],
-                       capture_output=True, text=True, env=env, timeout=900, cwd=ROOT)
-    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+def test_quick_reproduce_verifies_against_the_committed_quick_results(tmp_path):
+    """The CI size of reproduce.sh --verify: every figure of results/quick to the number, on this CPU."""
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--quick", "--verify"],
+                       capture_output=True, text=True, env=env, timeout=1500, cwd=ROOT)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("verify: ") and last.endswith(": REPRODUCED") and "equal to the number" in last
+    (tmp_path,) = [p for p in tmp_path.iterdir() if p.name.startswith("reproduce-verify.")]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert set(m) == {"default", "paper"} and m["default"]["seeds"] == 3
     report = (tmp_path / "report.md").read_text()
@@ -48,8 +52,11 @@ def test_quick_reproduce(tmp_path):
             # 3 seeds: the smallest two-sided Wilcoxon p is 0.25, so nothing can be shown
             assert row["verdict"] == "not shown"
             assert set(row["tests"]) == {"untrained", "stage_I_only", "shuffled_labels"}
+            assert set(row["perturbed"]) == {"native", "jitter"} and row["fragile"] is False
             assert f"| {row['claim']} |" in report
     assert len(ev["sensitivity"]["points"]) == 2
+    assert ev["provenance"]["canonical_data"] is True and ev["provenance"]["build"] == "portable"
+    assert ev["provenance"]["data_sha256"] in report
 
 
 def test_reproduce_answers_help_before_any_setup():

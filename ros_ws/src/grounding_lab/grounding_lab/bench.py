@@ -163,7 +163,8 @@ def builds_part(dataset, config, lower, upper, epochs):
         else:
             os.environ[fused.BUILD_VARIABLE] = before
     if all("seed_epochs_per_s" in out[n] for n in fused.BUILD_FLAGS):
-        out["native_over_portable"] = round(out["native"]["seed_epochs_per_s"] / out["portable"]["seed_epochs_per_s"], 2)
+        rate = lambda name: out[name]["seed_epochs_per_s"]
+        out["native_over_portable"] = round(rate("native") / rate("portable"), 2)
     out["default"] = fused.build_name()
     return out
 

@@ -7,9 +7,16 @@ trained with both stage I versions (the file's paired sequences and Sect. 5.1's 
 its stage I is the one docs/network.md argues from these figures. The paper preset is also
 trained over a learning-rate x momentum grid. Writes OUT/evidence.json; the run folders
 (checkpoints) go to OUT/runs/ (not committed).
+
+Every preset's claims are also judged under two perturbations (`--perturb`), each trained
+and measured like the preset itself: the native build (GROUNDING_LAB_BUILD=native, its
+sums in another order) and the data set's joints jittered at JITTER_RAD (seeded; the scale
+by which a recording on another CPU differed before recording was made portable). A claim
+whose verdict changes under either is marked fragile, with every verdict beside it.
 """
 import argparse
 import json
+import os
 import sys
 import time
 from dataclasses import replace
@@ -18,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import claims, evaluate, measures, nulls, stats
+from . import claims, evaluate, fused, measures, nulls, provenance, stats
 from .config import get_preset
 from .data import Layout, load_dataset
 from .evaluate import Run
@@ -31,6 +38,9 @@ GRID_LEARNING_RATES = (0.01, 0.05, 0.2)
 GRID_MOMENTA = (0.5, 0.9)
 GRID_SEEDS = 5                   # per grid point (the preset point itself: 25, in the presets part)
 QUICK = {"seeds": 3, "max_epochs": 300}
+PERTURBATIONS = ("native", "jitter")
+JITTER_RAD = 1e-4                # N(0, JITTER_RAD) on every joint angle of every recording
+JITTER_SEED = 20170102
 
 
 class Log:
@@ -53,17 +63,67 @@ def null_runs(run_dir, dataset):
     return trained, untrained, stage1
 
 
+def jitter_joints(dataset, scale=JITTER_RAD, seed=JITTER_SEED):
+    """A copy of dataset whose recorded joint angles carry seeded N(0, scale) noise (one draw
+    per action, so the three stages keep sharing one recording), joints_norm recomputed."""
+    import copy
+
+    from icub_sim.normalisation import NormalisationRange
+    rng = np.random.default_rng(seed)
+    norm = NormalisationRange.from_dict(dataset["normalisation"])
+    out = copy.deepcopy(dataset)
+    noise = {}
+    for seq in out["sequences"]:
+        joints = np.asarray(seq["joints_rad"], float)
+        if seq["action"] not in noise:
+            noise[seq["action"]] = rng.normal(0.0, scale, joints.shape)
+        joints = joints + noise[seq["action"]]
+        seq["joints_rad"] = np.round(joints, 6).tolist()
+        seq["joints_norm"] = np.round(norm.normalise(joints), 6).tolist()
+    out["jitter"] = {"scale_rad": scale, "seed": seed}
+    return out
+
+
+def perturbed_claims(part, data_path, dataset, runs, log, size, kind):
+    """The preset part's claims table under one perturbation (PERTURBATIONS)."""
+    config = preset_config(part, data_path, size)
+    if kind == "native":
+        if not fused.available(name="native"):
+            return {"kind": kind, "error": "the native build does not compile here"}
+        os.environ[fused.BUILD_VARIABLE] = "native"
+    else:
+        dataset = jitter_joints(dataset)
+    result = train_with_nulls(f"{part}.{kind}", config, dataset, runs, log, figures=False)
+    return {"kind": kind, "provenance": provenance.of(config), "jitter_rad": JITTER_RAD if kind == "jitter" else None,
+            "claims": [{k: row[k] for k in ("key", "verdict", "worst_p", "trained")} for row in result["claims"]],
+            "best_seed": result["best_seed"]}
+
+
+def mark_fragile(preset, perturbed):
+    """Each claim row gets every perturbation's verdict, and `fragile` when one differs."""
+    for row in preset["claims"]:
+        row["perturbed"] = {}
+        for kind, got in perturbed.items():
+            other = next((r for r in got.get("claims", []) if r["key"] == row["key"]), None)
+            if other is not None:
+                row["perturbed"][kind] = other
+        row["fragile"] = any(o["verdict"] != row["verdict"] for o in row["perturbed"].values())
+    return preset
+
+
 def as_lists(per_seed):
     return {k: np.round(v, 6).tolist() for k, v in per_seed.items()}
 
 
-def train_with_nulls(name, config, dataset, runs, log, shuffled=True):
-    """Train `config`, its shuffled-label null (from the same stage I), measure all four."""
+def train_with_nulls(name, config, dataset, runs, log, shuffled=True, figures=True):
+    """Train `config`, its shuffled-label null (from the same stage I), measure all four.
+    figures: also write the run's figures and report (grounding_evaluate)."""
     t0 = time.perf_counter()
     m = train_run(config, runs / name, dataset=dataset, show_progress=False)
     log(f"{name}: trained {config.seeds} seeds in {m['train_seconds']:.0f} s, shipped seed {m['best_seed']}")
-    evaluate.evaluate(runs / name)          # the run's figures and report (grounding_evaluate), before the nulls
-    log(f"{name}: evaluated (figures, report)")
+    if figures:
+        evaluate.evaluate(runs / name)      # the run's figures and report (grounding_evaluate), before the nulls
+        log(f"{name}: evaluated (figures, report)")
     trained, untrained, stage1 = null_runs(runs / name, dataset)
     measured = {"trained": measures.per_seed(trained), "untrained": measures.per_seed(untrained),
                 "stage_I_only": measures.per_seed(stage1)}
@@ -165,6 +225,13 @@ def grid_part(data_path, dataset, log, quick):
             "classic_jordan": next(p for p in points if p["classic_jordan"])}
 
 
+def write_json(path, obj, indent=None):
+    """Whole or not at all: a temporary file renamed into place."""
+    tmp = Path(path).with_name(Path(path).name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=indent))
+    tmp.replace(path)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description="Train every condition (presets, both stage I versions, null models, "
                                 "the paper preset's sensitivity grid), measure per seed, test paired over seeds "
@@ -172,6 +239,8 @@ def main(argv=None):
     p.add_argument("--out", default="results", help="results folder (evidence.json; run folders under OUT/runs)")
     p.add_argument("--quick", action="store_true", help="CI size: 3 seeds, 300 epochs, a 2-point grid")
     p.add_argument("--data", help="dataset file (default data/dataset_v1.json)")
+    p.add_argument("--perturb", choices=PERTURBATIONS, help="with --part PRESET: judge its claims under this "
+                   "perturbation (evidence_PRESET.KIND.json, merged as the claims' fragility)")
     parts = PRESET_RUNS + ("grid",)
     p.add_argument("--part", choices=("all",) + parts + ("merge", "default-run"), default="all",
                    help="one of the independent parts (" + ", ".join(parts) + ": separate processes can share "
@@ -190,26 +259,47 @@ def main(argv=None):
     todo = parts if a.part == "all" else (a.part,) if a.part in parts else ()
     if todo:
         dataset = load_dataset(data_path)
+    if a.perturb:
+        if a.part not in PRESET_RUNS:
+            p.error(f"--perturb needs --part one of {', '.join(PRESET_RUNS)}")
+        t0 = time.perf_counter()
+        result = perturbed_claims(a.part, data_path, dataset, runs, log, size, a.perturb)
+        write_json(out / f"evidence_{a.part}.{a.perturb}.json", {"result": result, "seconds": time.perf_counter() - t0})
+        log(f"{a.part} under {a.perturb} done")
+        return 0
     for part in todo:
         t0 = time.perf_counter()
         if part == "grid":
             result = grid_part(data_path, dataset, log, a.quick)
         else:
             result = train_with_nulls(part, preset_config(part, data_path, size), dataset, runs, log)
-        (out / f"evidence_{part}.json").write_text(json.dumps({"result": result, "seconds": time.perf_counter() - t0}))
+        result["provenance"] = provenance.of(preset_config(part, data_path, size) if part != "grid"
+                                             else get_preset("paper", data_path=data_path))
+        write_json(out / f"evidence_{part}.json", {"result": result, "seconds": time.perf_counter() - t0})
         log(f"{part} done")
     if a.part in ("all", "merge"):
         got = {part: json.loads((out / f"evidence_{part}.json").read_text()) for part in parts}
-        ev = {"quick": a.quick, "data": data_path, "shipped_seed_criterion": SHIPPED_SEED_CRITERION,
+        perturbed_files = {(part, kind): out / f"evidence_{part}.{kind}.json" for part in PRESET_RUNS
+                           for kind in PERTURBATIONS}
+        perturbed = {part: {kind: json.loads(f.read_text())["result"] for (pp, kind), f in perturbed_files.items()
+                            if pp == part and f.is_file()} for part in PRESET_RUNS}
+        presets = {part: mark_fragile(got[part]["result"], perturbed[part]) for part in PRESET_RUNS}
+        ev = {"quick": a.quick, "data": data_path,
+              "provenance": provenance.of(get_preset("default", data_path=data_path)),
+              "perturbations": {"kinds": [k for k in PERTURBATIONS if any(k in v for v in perturbed.values())],
+                                "jitter_rad": JITTER_RAD, "jitter_seed": JITTER_SEED},
+              "shipped_seed_criterion": SHIPPED_SEED_CRITERION,
               "shuffle_seed": SHUFFLE_SEED, "verdict_rule": " ".join(claims.__doc__.split("\n\n")[1].split()),
               "chance_accuracy": measures.chance(load_dataset(data_path)["lexicon"]),
               "default_stage_one": get_preset("default").stage_one,
-              "presets": {part: got[part]["result"] for part in PRESET_RUNS},
+              "presets": presets,
               "sensitivity": got["grid"]["result"],
               "seconds": {part: got[part]["seconds"] for part in parts}}
-        (out / "evidence.json").write_text(json.dumps(ev, indent=1))
+        write_json(out / "evidence.json", ev, indent=1)
         for part in parts:
             (out / f"evidence_{part}.json").unlink()
+        for f in perturbed_files.values():
+            f.unlink(missing_ok=True)
         log(f"wrote {out / 'evidence.json'}")
     return 0
 

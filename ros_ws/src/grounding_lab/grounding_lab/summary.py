@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import provenance
 from .claims import AGREES
 from .report import incompatible_example, pct
 
@@ -81,7 +82,8 @@ def headline(ev, tr):
 def claims_section(name, pe):
     L = [f"### {name} preset (stage I `{pe['config']['stage_one']}`, {len(pe['per_seed']['trained']['accuracy_after_II'])} seeds)",
          "", "| claim | the paper | trained mean [95% CI] | untrained | stage I only | shuffled labels | ablation "
-         "(trained) | Wilcoxon vs untrained / stage I / shuffled: W, p | verdict |", "|---|---|---|---|---|---|---|---|---|"]
+         "(trained) | Wilcoxon vs untrained / stage I / shuffled: W, p | Holm threshold | verdict | native build / "
+         "jittered joints |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in pe["claims"]:
         u = row["unit"]
         nulls = [fmt(row["nulls"][n]["mean"], u) if n in row["nulls"] else "-" for n in NULL_NAMES]
@@ -89,9 +91,21 @@ def claims_section(name, pe):
                           if n in row["tests"])
         abl = "; ".join(f"{k.split('_accuracy')[0].replace('_', ' ')} {fmt_ci(v)}" for k, v in row["ablations"].items()) or "-"
         v = f"**{row['verdict']}**" if row["verdict"] == AGREES else row["verdict"]
+        if row.get("fragile"):
+            v += " (**fragile**)"
         L.append(f"| {row['claim']} | {row['paper']} | {fmt_ci(row['trained'], u)} | " + " | ".join(nulls)
-                 + f" | {abl} | {tests} | {v} |")
+                 + f" | {abl} | {tests} | {fmt_p(row['holm_threshold']) if 'holm_threshold' in row else '-'} | {v} | "
+                 + perturbed_cell(row) + " |")
     return L + [""]
+
+
+def perturbed_cell(row):
+    """The claim's verdict (and worst p) under each perturbation, as the merge recorded it."""
+    got = row.get("perturbed") or {}
+    if not got:
+        return "-"
+    return " / ".join(f"{got[k]['verdict']} (p {fmt_p(got[k]['worst_p'])})" if k in got else "-"
+                      for k in ("native", "jitter"))
 
 
 def interval_rows(pe, keys, conditions=("trained", "untrained", "stage_I_only", "shuffled_labels"), unit="share"):
@@ -259,6 +273,22 @@ def generalisation_section(folder):
     return summary_section(folder, f"{folder.name}/") + [""]
 
 
+def conditions_line(evd):
+    """What every figure below was made with, read from the run records (never typed)."""
+    rec = evd.get("provenance") or {}
+    stage_one = ", ".join(f"{name}: stage I `{pe['config']['stage_one']}`, preset `{pe['config']['preset']}`"
+                          for name, pe in evd["presets"].items())
+    commit = (rec.get("commit") or "unknown")[:12] + ("+changes" if str(rec.get("commit", "")).endswith("+changes") else "")
+    perturb = evd.get("perturbations") or {}
+    line = (f"Conditions: {provenance.label(rec)} (`{rec.get('data', evd['data'])}`, sha256 {rec.get('data_sha256', '?')}), "
+            f"code {commit}; {stage_one}.")
+    if perturb.get("kinds"):
+        line += (f" Every preset's claims were judged again under the native build and with the joints jittered by "
+                 f"N(0, {perturb['jitter_rad']:g} rad) (seed {perturb['jitter_seed']}); a verdict that changes is "
+                 "marked **fragile**.")
+    return line
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     out, presets = Path(argv[0]), argv[1:]
@@ -270,14 +300,18 @@ def main(argv=None):
         counts = counts or Counts.of_evaluation(ev)      # every preset is trained on evd["data"]
         combined[p] = headline(ev, tr)
         combined[p]["claims"] = {r["key"]: {"verdict": r["verdict"], "trained": r["trained"],
-                                            "p": {n: t["p"] for n, t in r["tests"].items()}}
+                                            "p": {n: t["p"] for n, t in r["tests"].items()},
+                                            "fragile": r.get("fragile"),
+                                            "perturbed": {k: v["verdict"] for k, v in (r.get("perturbed") or {}).items()}}
                                  for r in preset_evidence(evd, p)["claims"]}
+        combined[p]["provenance"] = preset_evidence(evd, p).get("provenance")
     (out / "metrics.json").write_text(json.dumps(combined, indent=2))
     L = ["# Results: Jordan P-RNN grounding USE / MAKE", "",
          "Produced by `scripts/reproduce.sh`" + (" **--quick** (3 seeds, 300 epochs: a CI check, not a result)" if evd["quick"] else "")
          + " (minutes per part, each its own process: "
          + ", ".join(f"{k} {v / 60:.1f}" for k, v in evd["seconds"].items()) + "). Per-preset reports with every figure: "
          + ", ".join(f"[{p}]({p}/report.md)" for p in presets) + ". Numbers: `metrics.json`, per seed: `evidence.json`.", "",
+         conditions_line(evd), "",
          "## Claims", "", evd["verdict_rule"], "",
          "Nulls: *untrained* = each seed's initial weights; *stage I only* = each seed after stage I; *shuffled labels* = "
          "stages II and III trained from the same stage I with every sequence hearing another sequence's words "
