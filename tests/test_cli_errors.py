@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ast
 import os
+import re
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -118,6 +119,18 @@ def script_command(script):
 SCRIPTS_TRIED = [s for s in shell_scripts() if s not in NOT_TRIED]
 
 
+def node_executables() -> list[str]:
+    """The console scripts that start a node of icub_ros.node_main (`NAME = PKG.node:main`)."""
+    found = []
+    for setup in sorted(ROOT.glob('ros_ws/src/*/setup.py')):
+        found += re.findall(r"'(\w+) = \w+\.node:main'", setup.read_text())
+    return found
+
+
+NODE_MISTAKES = {'an argument that is not a ROS argument': [BOGUS],
+                 'an unknown ROS argument': ['--ros-args', BOGUS]}
+
+
 @pytest.mark.parametrize('module', [mark(m) for m in main_modules()])
 def test_an_unknown_option_to_a_python_module(runs, module):
     assert_one_line_error(runs[module_command(module)])
@@ -131,6 +144,18 @@ def test_an_unknown_option_to_a_python_script(runs, script):
 @pytest.mark.parametrize('script', [mark(s) for s in SCRIPTS_TRIED])
 def test_an_unknown_option_to_a_script(runs, script):
     assert_one_line_error(runs[script_command(script)])
+
+
+@pytest.mark.parametrize('mistake', sorted(NODE_MISTAKES))
+@pytest.mark.parametrize('node', node_executables())
+def test_a_node_refuses_what_is_not_a_ros_argument_before_it_starts(runs, node, mistake):
+    assert_one_line_error(runs[[str(VENV_BIN / node), *NODE_MISTAKES[mistake]]], NODE_MISTAKES[mistake][-1])
+
+
+@pytest.mark.parametrize('node', node_executables())
+def test_a_node_answers_help_without_starting(runs, node):
+    result = runs[[str(VENV_BIN / node), '--help']]
+    assert result.returncode == 0 and result.stdout.startswith(f'{node}: ') and 'usage:' in result.stdout, result
 
 
 # --- missing and malformed files ---------------------------------------------------------------
@@ -225,6 +250,7 @@ def runs(tmp_path_factory):
     make_bad_files(folder / 'bad')
     commands = [module_command(m) for m in main_modules()] + [python_script_command(s) for s in python_scripts()]
     commands += [script_command(s) for s in SCRIPTS_TRIED]
+    commands += [[str(VENV_BIN / n), *a] for n in node_executables() for a in [*NODE_MISTAKES.values(), ['--help']]]
     commands += [file_command(folder, name, c)[0] for name, c, _ in FILE_CASES if module_in_tree(c)]
     runs = Runs([tuple(c) for c in commands])
     runs.folder = folder

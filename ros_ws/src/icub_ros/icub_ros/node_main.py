@@ -23,6 +23,7 @@ import sys
 from typing import Callable
 
 import rclpy
+import rclpy.utilities
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -93,12 +94,34 @@ def spin_until_stopped(node: Node, stop: StopRequest, kind: str = 'single') -> N
         executor.shutdown(timeout_sec=0)
 
 
+def command_line_refusal(name: str, argv) -> tuple[int, str] | None:
+    """(exit status, one line) for a command line the node will not start with: -h/--help (0),
+    an argument that is not a ROS argument (2), a ROS argument rcl does not know (2); None to
+    start. A node takes ROS arguments only: --ros-args -p NAME:=VALUE, --params-file, -r."""
+    usage = (f'usage: {name} [--ros-args [-p NAME:=VALUE] [--params-file FILE] [-r __ns:=/NS] '
+             '[--log-level LEVEL]]')
+    try:
+        plain = rclpy.utilities.remove_ros_args(list(argv))[1:]
+    except Exception as err:  # noqa: BLE001 - rcl's parser raises its own kinds
+        return 2, f'{name}: unknown ROS argument(s) {err} ({usage})'
+    if plain in (['-h'], ['--help']):
+        return 0, f'{name}: a node of the graph; its parameters are described (ros2 param describe). {usage}'
+    if plain:
+        return 2, f'{name}: takes ROS arguments only, not {" ".join(plain)!r} ({usage})'
+    return None
+
+
 def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 'single',
         realtime_path: bool = False) -> int:
     """rclpy.init, build the node, spin until a stop signal or shutdown; the exit status.
     `executor` is the node's default kind (executor_kind). A node on the control path
     (`realtime_path`) takes real-time priority once built where the machine permits it, unless
     ICUB_ROS_REALTIME_PRIORITY=0 (icub_ros.realtime)."""
+    refused = command_line_refusal(name, sys.argv if args is None else args)
+    if refused is not None:
+        status, text = refused
+        print(text, file=sys.stdout if status == 0 else sys.stderr)
+        return status
     stop = StopRequest()
     stop.install()  # before the node is built: a Ctrl-C during a slow start is a clean stop too
     transport.use_graph_profile()  # read by Fast DDS when rclpy.init makes the participant
