@@ -53,6 +53,9 @@ if [[ "$verify" == 1 ]]; then
 fi
 out="${out:-$default_out}"
 [[ "$fast" == 1 ]] && export GROUNDING_LAB_BUILD=native
+# The libraries' CPU-picked code paths pinned (icub_sim/portable.py), so evaluation and
+# statistics give the same numbers on every x86-64 CPU, like the portable build's training.
+eval "$(python -m icub_sim.portable)"
 
 bash scripts/setup.sh
 if [[ -n "$data" ]]; then

@@ -9,10 +9,9 @@ stage III (abstract word + object word). The file format is docs/dataset.md. Wri
 deterministic (same lexicon and code, same bytes) and atomic (a temporary file renamed
 into place), so a failed run never leaves half a file.
 
-Portable recording: run as a program, it records under PORTABLE_ENV, which pins the code
-paths that libraries otherwise pick by the CPU (OpenBLAS's kernels, numpy's SIMD loops,
-glibc's FMA/AVX variants of sin, cos, exp...). Each of them alone moves the joints by up to
-6e-5 rad on one machine. A file whose name data/canonical.sha256 lists is never overwritten
+Portable recording: run as a program, it records under portable.PORTABLE_ENV, which pins
+the code paths that libraries otherwise pick by the CPU (OpenBLAS's kernels, numpy's SIMD
+loops, glibc's FMA/AVX variants of sin, cos, exp...). A file whose name data/canonical.sha256 lists is never overwritten
 by a recording that differs from it for the same lexicon: the new one is written beside it
 (dataset_v1.<sha>.json) with its largest difference printed.
 """
@@ -36,6 +35,7 @@ from .features import feature_table
 from .kinematics import ArmKinematics, IKSettings
 from .lexicon import Lexicon, LexiconError, load_lexicon, repo_root
 from .normalisation import NormalisationRange
+from .portable import PORTABLE_ENV, PORTABLE_MARK, is_portable, portable_environ  # noqa: F401
 from .primitives import ITERATIVE_REPETITIONS, SINGLE_REPETITION, PathTiming, plan_joint_path, primitive_for, solve_home
 from .recording import NETWORK_STEPS, SETTLE_STEPS, ArmRecorder, Recording
 from .robot import ARM_JOINTS, DEFAULT_MODEL, HAND_DH_RPY, HAND_DH_XYZ
@@ -47,15 +47,6 @@ DECIMALS = 6                 # radians to a micro-radian: far below what the net
 STAGE_PRE_LINGUISTIC, STAGE_LINGUISTIC_PERCEPTUAL, STAGE_LINGUISTIC_ABSTRACT = 1, 2, 3
 DEFAULT_OUTPUT = Path('data') / 'dataset_v1.json'
 DEFAULT_FIGURE = Path('data') / 'trajectories.png'
-# The portable recording's environment (read when the libraries load, so set before the
-# process starts): the x86-64-v2 level everywhere, whatever the CPU offers beyond it.
-PORTABLE_ENV = {
-    'OPENBLAS_CORETYPE': 'Nehalem',            # one set of BLAS/LAPACK kernels on every CPU
-    'OPENBLAS_NUM_THREADS': '1',               # and one summation order
-    'NPY_DISABLE_CPU_FEATURES': 'X86_V3 X86_V4 AVX512_ICL AVX512_SPR',   # numpy's baseline loops
-    'GLIBC_TUNABLES': 'glibc.cpu.hwcaps=-AVX,-AVX2,-FMA,-FMA4,-AVX512F',   # libm's SSE2 variants
-}
-PORTABLE_MARK = 'ICUB_PORTABLE_RECORDING'
 JOINT_TOLERANCE_RAD = 5e-4   # what another machine's recording may differ by (measured: 7.1e-5)
 
 
@@ -327,18 +318,6 @@ def largest_joint_difference(a: dict, b: dict) -> float:
                for x, y in zip(a['sequences'], b['sequences']))
 
 
-def portable_environ(environ=os.environ) -> dict:
-    """environ with PORTABLE_ENV (a user's own GLIBC_TUNABLES are kept after ours)."""
-    env = dict(environ, **PORTABLE_ENV, **{PORTABLE_MARK: '1'})
-    if environ.get('GLIBC_TUNABLES'):
-        env['GLIBC_TUNABLES'] = f"{PORTABLE_ENV['GLIBC_TUNABLES']}:{environ['GLIBC_TUNABLES']}"
-    return env
-
-
-def recording_is_portable() -> bool:
-    return all(os.environ.get(k, '').startswith(v) for k, v in PORTABLE_ENV.items())
-
-
 def place_output(output: Path, text: str) -> tuple[Path, str | None]:
     """Where a recording goes, and a note for the user. A canonical file is only replaced by
     the same bytes, or by a recording of another lexicon (a data change, said so); a
@@ -384,7 +363,7 @@ def main(argv=None) -> int:
     if note:
         print(f'make_dataset: {note}', file=sys.stderr)
     report = {'output': str(output), 'sha256': hashlib.sha256(text.encode()).hexdigest(),
-              'portable_recording': recording_is_portable(), **summary(recorded, dataset),
+              'portable_recording': is_portable(), **summary(recorded, dataset),
               'seconds': round(time.monotonic() - started, 1)}
     print(json.dumps(report))
     return 0
