@@ -48,8 +48,6 @@ def shell_scripts() -> list[str]:
 
 # Known to fail today, in files being changed elsewhere: strict, so a fix shows (then drop the mark).
 KNOWN = {
-    'grounding_lab.summary': 'takes any first argument as its folder: a traceback for a missing one',
-    'grounding_lab.fused': 'reads its argument as a build name and exits 1',
     'setup.sh': 'ignores its arguments (an edit there reinstalls every venv: its text is in the setup hash)',
 }
 NOT_TRIED = {
@@ -224,9 +222,6 @@ FILE_CASES = [
     ('ensure_model.sh: no checkpoint', ['bash', 'scripts/ensure_model.sh', MISSING + '.pt'], MISSING),
 ]
 KNOWN_FILE_CASES = {
-    'summary: no folder': KNOWN['grounding_lab.summary'],
-    'dataset: no lexicon': 'icub_sim.dataset exits 1 for a missing or malformed lexicon',
-    'dataset: lexicon not JSON': 'icub_sim.dataset exits 1 for a missing or malformed lexicon',
     'run_graph.sh: params not YAML': "icub_graph's supervisor: a traceback, exit 1, for a params file that is not YAML",
 }
 

@@ -353,7 +353,7 @@ def main(argv=None) -> int:
         recorded = record_lexicon(lexicon)
     except (LexiconError, ValueError) as err:
         print(f'make_dataset: {err}', file=sys.stderr)
-        return 1
+        return 2
     dataset = build_dataset(recorded)
     text = dumps(dataset)
     output, note = place_output(args.output, text)

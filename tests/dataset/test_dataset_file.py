@@ -193,7 +193,7 @@ def test_an_unreachable_target_names_its_action_and_writes_nothing(tmp_path, cap
     path.write_text(json.dumps(raw))
     output = tmp_path / 'dataset.json'
     output.write_text('previous')
-    assert main(['--lexicon', str(path), '--output', str(output), '--figure', '']) == 1
+    assert main(['--lexicon', str(path), '--output', str(output), '--figure', '']) == 2
     assert 'action POUND' in capsys.readouterr().err
     assert output.read_text() == 'previous'
     assert sorted(tmp_path.iterdir()) == sorted([path, output])  # no partial file left behind

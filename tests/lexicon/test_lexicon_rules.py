@@ -49,7 +49,7 @@ def test_dataset_maker_writes_nothing_for_a_broken_lexicon(tmp_path, capsys):
     bad = tmp_path / 'bad.json'
     bad.write_text(json.dumps(broken('tool_without_action')))
     out = tmp_path / 'dataset.json'
-    assert dataset_maker.main(['--lexicon', str(bad), '--output', str(out), '--figure', '']) == 1
+    assert dataset_maker.main(['--lexicon', str(bad), '--output', str(out), '--figure', '']) == 2
     assert not out.exists() and list(tmp_path.iterdir()) == [bad]
     assert RULES['tool_without_action'] in capsys.readouterr().err
 
@@ -60,7 +60,7 @@ def test_dataset_maker_names_an_unreachable_target_and_writes_nothing(tmp_path, 
     lexicon = tmp_path / 'far.json'
     lexicon.write_text(json.dumps(raw))
     out = tmp_path / 'dataset.json'
-    assert dataset_maker.main(['--lexicon', str(lexicon), '--output', str(out), '--figure', '']) == 1
+    assert dataset_maker.main(['--lexicon', str(lexicon), '--output', str(out), '--figure', '']) == 2
     err = capsys.readouterr().err
     assert 'POUND' in err and 'reach' in err
     assert not out.exists()

@@ -257,8 +257,13 @@ class Batch:
 
 
 def main(argv=None):
+    import argparse
+    p = argparse.ArgumentParser(prog="python -m grounding_lab.fused", description="Build the fused trainer (if "
+                                "needed) and print the library's path.")
+    p.add_argument("build", nargs="?", choices=tuple(BUILD_FLAGS), help=f"default: ${BUILD_VARIABLE}, else portable")
+    a = p.parse_args(argv)
     try:
-        print(build(name=(argv or sys.argv[1:] or [None])[0]))
+        print(build(name=a.build))
     except FusedUnavailable as err:
         print(f"fused: {err}", file=sys.stderr)
         return 1

@@ -290,8 +290,19 @@ def conditions_line(evd):
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    out, presets = Path(argv[0]), argv[1:]
+    import argparse
+    p = argparse.ArgumentParser(prog="python -m grounding_lab.summary",
+                                description="results/report.md and metrics.json from evidence.json and the presets' "
+                                            "evaluations")
+    p.add_argument("out", help="the results folder (evidence.json, PRESET/evaluation.json)")
+    p.add_argument("presets", nargs="+", help="the presets' folders under OUT (default paper)")
+    a = p.parse_args(sys.argv[1:] if argv is None else argv)
+    out, presets = Path(a.out), a.presets
+    needed = [out / "evidence.json"] + [out / q / f for q in presets for f in ("evaluation.json", "metrics.json")]
+    missing = [str(f) for f in needed if not f.is_file()]
+    if missing:
+        print(f"summary: {missing[0]} does not exist (scripts/reproduce.sh writes it)", file=sys.stderr)
+        return 2
     evd = json.loads((out / "evidence.json").read_text())
     combined, counts = {}, None
     for p in presets:
@@ -344,7 +355,8 @@ def main(argv=None):
     L += ["", "Choices behind each preset and the discussion: `docs/network.md`.", ""]
     L += generalisation_section(out / "generalisation")
     (out / "report.md").write_text("\n".join(L))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
