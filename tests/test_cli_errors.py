@@ -220,6 +220,10 @@ FILE_CASES = [
     ('demo.sh: no model file', ['bash', 'scripts/demo.sh', '--model', MISSING + '.yaml'], MISSING),
     ('demo.sh: model not YAML', ['bash', 'scripts/demo.sh', '--model', '{bad}/bad.yaml'], 'bad.yaml'),
     ('ensure_model.sh: no checkpoint', ['bash', 'scripts/ensure_model.sh', MISSING + '.pt'], MISSING),
+    ('ensure_model.sh: not a checkpoint', ['bash', 'scripts/ensure_model.sh', '{bad}/bad.pt'], 'bad.pt'),
+    ('reproduce.sh: no data set', ['bash', 'scripts/reproduce.sh', '--data', MISSING + '.json'], MISSING),
+    ('provenance: a data set that is not canonical', [PY, '-m', 'grounding_lab.provenance', 'check',
+                                                      '{bad}/bad.json'], 'not a canonical data set'),
 ]
 KNOWN_FILE_CASES = {
     'run_graph.sh: params not YAML': "icub_graph's supervisor: a traceback, exit 1, for a params file that is not YAML",

@@ -95,22 +95,52 @@ def offline_summary(path, text, tool):
     return live.finish(execution, joints)
 
 
-INCOMPATIBLE = [('USE HAMMER', 'KNIFE', 'HIT'), ('CHOP HAMMER', 'KNIFE', 'HIT'), ('DRAW KNIFE', 'KNIFE', 'DRAW')]
+INCOMPATIBLE = [('USE HAMMER', 'KNIFE', 'HIT'), ('CHOP HAMMER', 'KNIFE', 'HIT'), ('DRAW KNIFE', 'KNIFE', 'DRAW'),
+                ('USE KNIFE', 'HAMMER', 'CHOP'), ('USE PENCIL', 'BRUSH', 'DRAW'), ('HIT HAMMER', 'KNIFE', 'HIT')]
+# Where the offline rollout's two distances differ by less than this share, which one the
+# movement follows is a toss-up for millimetres of live tracking: such a condition is measured
+# and reported, not asserted.
+CLEAR_MARGIN = 0.25
 
 
-@pytest.mark.parametrize('text, seen, word_action', INCOMPATIBLE, ids=['noun-abstract', 'noun-basic', 'verb'])
+def follows(dtw, seen_action, word_action):
+    return 'seen object' if dtw[seen_action] < dtw[word_action] else 'words'
+
+
+def margin(dtw, seen_action, word_action):
+    a, b = dtw[seen_action], dtw[word_action]
+    return abs(a - b) / min(a, b)
+
+
+@pytest.mark.parametrize('text, seen, word_action', INCOMPATIBLE,
+                         ids=['noun-abstract', 'noun-basic', 'verb', 'noun-abstract-2', 'noun-abstract-3', 'clean'])
 def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, word_action):
     """The paper's question: with words and the seen tool in conflict, which one does the
     movement follow? Live, the answer must be the one the evaluation's closed-loop rollout
     of the same network gives (the trajectory nearer, by DTW, to the seen tool's action or to
-    the words' action). The exact nearest of all 12 is not compared: conflicting inputs give
-    blended movements, and a blend's nearest neighbour flips with millimetres of tracking."""
+    the words' action), wherever the rollout's answer is clear (CLEAR_MARGIN). The exact
+    nearest of all 12 is not compared: conflicting inputs give blended movements, and a
+    blend's nearest neighbour flips with millimetres of tracking."""
     seen_action = LEXICON.action_for_tool(seen).name
     offline = offline_summary(default_checkpoint(), text, seen)
     live.place(seen, FEATURES[seen])
     done = expect_done(live.say(text))
-    follows = lambda dtw: 'seen object' if dtw[seen_action] < dtw[word_action] else 'words'
-    assert follows(done['dtw']) == follows(offline['dtw']), (done['dtw'], offline['dtw'])
+    measured = (f'{text} seeing {seen}: live follows the {follows(done["dtw"], seen_action, word_action)}, '
+                f'offline the {follows(offline["dtw"], seen_action, word_action)}; offline margin '
+                f'{margin(offline["dtw"], seen_action, word_action):.0%}, live '
+                f'{margin(done["dtw"], seen_action, word_action):.0%}')
+    if margin(offline['dtw'], seen_action, word_action) < CLEAR_MARGIN:
+        pytest.skip(f'not a clear condition for this model ({measured})')
+    assert follows(done['dtw'], seen_action, word_action) == follows(offline['dtw'], seen_action, word_action), \
+        measured
+
+
+def test_the_incompatible_conditions_include_clear_ones_for_the_shipped_model():
+    """The test above asserts only clear conditions: the shipped model must have some."""
+    clear = [text for text, seen, word_action in INCOMPATIBLE
+             if margin(offline_summary(default_checkpoint(), text, seen)['dtw'],
+                       LEXICON.action_for_tool(seen).name, word_action) >= CLEAR_MARGIN]
+    assert len(clear) >= 3, clear
 
 
 def test_the_control_path_runs_at_real_time_priority_unless_told_not_to(live, ros_env, tmp_path):

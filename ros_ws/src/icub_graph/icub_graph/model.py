@@ -84,10 +84,11 @@ def export_if_stale(checkpoint: Path) -> None:
         print(f'model: exporting {checkpoint} -> {checkpoints.export_weights(checkpoint)}', file=sys.stderr)
 
 
-def ensure_checkpoint(asked: str, dataset: Path) -> Path:
+def ensure_checkpoint(asked: str, dataset: Path, explicit: bool = False) -> Path:
     """The first checkpoint that fits `dataset`: `asked`, the shipped one, one trained here
     before; else the default preset trained here now (25 seeds). Builds the paper's data set
-    first if it is missing."""
+    first if it is missing. explicit: the user named `asked`, so a checkpoint that does not
+    fit (or is no checkpoint) is an error, never replaced by another model."""
     if not DEFAULT_DATASET.exists():
         subprocess.run(['bash', str(paths.CHECKOUT / 'scripts' / 'make_dataset.sh')], check=True,
                        stdout=sys.stderr)
@@ -103,6 +104,8 @@ def ensure_checkpoint(asked: str, dataset: Path) -> Path:
             if not why_not:
                 export_if_stale(candidate)
                 return candidate
+            if explicit and candidate == Path(asked):
+                raise UsageError(f'{candidate} cannot be used: {why_not}')
             print(f'model: {why_not}', file=sys.stderr)
         elif candidate == Path(asked):
             raise UsageError(f'no checkpoint {candidate}')
@@ -124,7 +127,7 @@ def _main(argv=None) -> int:
     if args.what == 'dataset':
         print(model.dataset)
     else:
-        print(ensure_checkpoint(args.checkpoint or model.checkpoint, model.dataset))
+        print(ensure_checkpoint(args.checkpoint or model.checkpoint, model.dataset, explicit=bool(args.checkpoint)))
     return 0
 
 
