@@ -149,7 +149,8 @@ def growth_section(g):
 def write(dirpath):
     d = Path(dirpath)
     paper, m2m = load_generalisation(d / "paper"), load_generalisation(d / "many_to_many")
-    L = ["# Beyond the paper's lexicon", ""] + models_section(d) + ["## The reference model's held-out commands (issue 10)", "",
+    L = ["# Beyond the paper's lexicon", ""] + models_section(d) + [
+         "## The reference model's held-out commands (issue 10)", "",
          "Made by `scripts/generalise.sh` (grounding_lab.generalisation, stage4, growth, lexicon_report). "
          "Accuracy is closed-loop nearest-target accuracy (the produced movement's DTW is smallest to its own "
          "action's recorded trajectory, among its class and among all targets), per seed, mean with a 95% "
@@ -245,14 +246,6 @@ def headline(paper, m2m, s4, growth, link="generalisation/"):
     return L
 
 
-if __name__ == "__main__":
-    folder = sys.argv[1] if len(sys.argv) > 1 else "results/generalisation"
-    if len(sys.argv) > 2 or not Path(folder).is_dir():
-        print(f"lexicon_report: no folder {folder!r} of generalisation results (usage: python -m "
-              "grounding_lab.lexicon_report [DIR], a folder scripts/generalise.sh wrote)", file=sys.stderr)
-        sys.exit(2)
-    print(write(folder))
-
 
 # --- issue 28: every model family on held-out commands (grounding_lab.compose) --------------------
 
@@ -285,23 +278,29 @@ def models_figure(res, path):
             if sp and sp.get("applicable"):
                 lines.setdefault(lab, []).append((r["tools_per_abstract_word"], sp["intervals"]["held_out"]["command"],
                                                   sp["intervals"]["stage_II_only"]["command"], r["chance"]))
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(9, 4.8))
     chance_pts = {}
     for i, (lab, pts) in enumerate(sorted(lines.items())):
         pts.sort()
-        x = np.array([q[0] for q in pts], float) * (1 + 0.03 * (i - len(lines) / 2))
+        x = np.array([q[0] for q in pts], float) * (1 + 0.04 * (i - (len(lines) - 1) / 2))
         m = np.array([q[1]["mean"] for q in pts])
-        lo = m - np.array([q[1]["ci95"][0] for q in pts])
-        hi = np.array([q[1]["ci95"][1] for q in pts]) - m
+        lo = m - np.clip([q[1]["ci95"][0] for q in pts], 0, 1)
+        hi = np.clip([q[1]["ci95"][1] for q in pts], 0, 1) - m
         line = ax.errorbar(x, 100 * m, yerr=100 * np.vstack([lo, hi]), marker="o", capsize=4, label=f"{lab} held out")
-        ax.plot(x, [100 * q[2]["mean"] for q in pts], ls="--", marker="x", color=line[0].get_color(), alpha=0.6,
-                label=f"{lab} null (before abstract words)")
+        ax.plot(x, [100 * q[2]["mean"] for q in pts], ls="--", marker="x", ms=9, color=line[0].get_color(),
+                alpha=0.7, label=f"{lab} null (before abstract words)")
         for q in pts:
             chance_pts[q[0]] = q[3]
-    if chance_pts:
+    if len(set(chance_pts.values())) == 1:
+        ax.axhline(100 * next(iter(chance_pts.values())), color="k", ls=":", label="chance (1 / actions)")
+    elif chance_pts:
         xs = sorted(chance_pts)
         ax.plot(xs, [100 * chance_pts[x] for x in xs], color="k", ls=":", label="chance (1 / actions)")
     ax.axhline(90, color="grey", lw=0.8, ls="-.", label="goal 90%")
+    missing = [n for n in (6, 12, 24, 48) if n not in chance_pts]
+    if missing:
+        ax.text(0.98, 0.02, "not run: " + ", ".join(map(str, missing)) + " tools", transform=ax.transAxes,
+                ha="right", va="bottom", fontsize=8, color="grey")
     ax.set_xscale("log", base=2)
     ax.set_xticks([6, 12, 24, 48])
     ax.set_xticklabels(["6", "12", "24", "48"])
@@ -309,7 +308,7 @@ def models_figure(res, path):
     ax.set_ylim(0, 100)
     ax.set_xlabel("tools per abstract word (many-to-many lexicons)")
     ax.set_ylabel("held-out command accuracy, leave-one-out (%)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -375,11 +374,13 @@ def paired_models(by, split, ref="jordan"):
         sp = r["splits"].get(split)
         if lab == ref or not sp or not sp.get("applicable"):
             continue
-        if len(sp["per_seed"]["held_out"]["command"]) != len(base["command"]):
+        if r["config"]["first_seed"] != by[ref]["config"]["first_seed"]:
             continue
+        n = min(len(sp["per_seed"]["held_out"]["command"]), len(base["command"]))      # seeds 0..n-1 of both
         for m in ("command", "class", "pair"):
-            t = paired_test(sp["per_seed"]["held_out"][m], base[m])
-            L.append(f"- {lab} vs {ref}, held-out {m} accuracy: {p(t)}")
+            t = paired_test(sp["per_seed"]["held_out"][m][:n], base[m][:n])
+            L.append(f"- {lab} vs {ref} (seeds {r['config']['first_seed']}..{r['config']['first_seed'] + n - 1}), "
+                     f"held-out {m} accuracy: {p(t)}")
     return L
 
 
@@ -421,3 +422,12 @@ def models_section(d):
                             f"{f['held_out']} {pct(f['command'])}" for f in sp["folds"]) + ".")
                 L.append("")
     return L
+
+
+if __name__ == "__main__":
+    folder = sys.argv[1] if len(sys.argv) > 1 else "results/generalisation"
+    if len(sys.argv) > 2 or not Path(folder).is_dir():
+        print(f"lexicon_report: no folder {folder!r} of generalisation results (usage: python -m "
+              "grounding_lab.lexicon_report [DIR], a folder scripts/generalise.sh wrote)", file=sys.stderr)
+        sys.exit(2)
+    print(write(folder))

@@ -15,12 +15,13 @@ action words, as Cangelosi & Riga's higher-order words inherit the grounding of 
 - code(movement_b): a code of basic action b's own recorded movement (the robot's joints),
   computed by a learned encoder (a temporal convolution over the joint velocities, pooled over
   time: the mean and mean square of each channel), the same encoder for every movement;
-- q_w: the abstract word's query, a direction in that code; its score is bounded (query_bound x
-  tanh(q_w . code / query_bound)), so a query chooses among what the tool affords and cannot
-  override the affordance model.
+- q_w: the abstract word's query, a direction in that code (its score is query_bound x
+  tanh(q_w . code / query_bound); the default bound is far above any score reached, so it is
+  the plain product).
 
 Stage III trains the encoder and the queries only (the generator and the affordance model stay
-as stage II left them), from the movement error of the abstract commands. Nothing tells the
+as stage II left them): the routed mixture of the basic actions' recorded movements is trained
+towards each heard abstract command's recorded movement (train_stage3). Nothing tells the
 model which movements are iterative: the lexicon's `iterative` field is never read; if a shared
 property of the movements (such as three cycles) is what the abstract words have in common, the
 encoder can make it a direction q_w points to, and a tool never heard with the word then gets
@@ -37,7 +38,8 @@ NAME = "transfer"
 ANCHOR = ("Cangelosi & Riga 2006 (grounding transfer: higher-order words inherit the grounding of basic "
           "ones); the movement code: issue 28's 'an action code learned from the movement itself'")
 DEFAULTS = {"hidden": 13, "channels": 8, "kernel": 3, "encoder_init": 0.3, "affordance_epochs": 2000,
-            "affordance_lr": 0.1, "query_bound": 3.0}
+            "affordance_lr": 0.1, "query_bound": 1e6, "routing_lr": 0.05,
+            "routing_mse_threshold": 1e-6}
 ROUTING = ("w_enc", "b_enc", "q")
 SEED_OFFSET = 1_000_003        # the routing's initial weights come from their own generator
 
@@ -179,17 +181,60 @@ def train_stages(dataset, config, model_config, lower, upper, max_epochs=None, s
     return out
 
 
-def train_stage3(params, groups, group_of, config, model_config, max_epochs=None):
+def train_stage3(params, groups, group_of, config, model_config, max_epochs=None, curve_every=10):
+    """Stage III: the encoder and the queries learn what each heard abstract command refers to among
+    the robot's own movements. The routed mixture of the basic actions' recorded movements,
+    sum_b alpha_b movement_b, is trained towards the command's recorded movement (its training
+    target), every network on its own pattern set, Adam (routing_lr), each network frozen once the
+    mixture's MSE over joints and steps is <= routing_mse_threshold (or at max_epochs). That
+    threshold is the family's own: two actions of one tool differ by an MSE of the order of 1e-3
+    (normalised joints), so the preset's 0.001 would accept a half-way blend of the two; at 1e-6 a
+    blend holds at least about 98% of the right movement."""
     from . import StageParams
-    from .torch_train import pack, train
+    from .torch_train import pack
     dtype = params["w_in"].dtype
     groups = [_abstract_rows(g) for g in groups]
-    static, joints, targets, mask, count = pack(groups, group_of, dtype)
+    static, joints, _, mask, count = pack(groups, group_of, dtype)
     layout = groups[0].layout
-    ro = lambda p, s, j, c: rollout(p, s, j, c, layout)
-    p, rec = train(ro, params, ROUTING, static, joints, targets, mask, count, config, config.closed_loop_training,
-                   layout, max_epochs)
-    return StageParams(p, **rec)
+    B = params["w_aff"].shape[-1]
+    valid = (mask.sum(-1) > 0).to(dtype)                                   # (S, N) padded rows: 0
+    max_epochs = config.max_epochs if max_epochs is None else max_epochs
+    S = static.shape[0]
+    p = {k: v.detach().clone() for k, v in params.items()}
+    for k in ROUTING:
+        p[k].requires_grad_(True)
+    m1 = {k: torch.zeros_like(p[k]) for k in ROUTING}
+    m2 = {k: torch.zeros_like(p[k]) for k in ROUTING}
+    b1, b2 = config.adam_betas
+    lr = model_config["routing_lr"]
+    active = torch.ones(S, dtype=torch.bool)
+    epochs, converged = np.full(S, max_epochs), np.zeros(S, bool)
+    curve, start = [], None
+    for epoch in range(max_epochs + 1):
+        alpha = route(p, static, layout)[..., layout.in_action][..., :B]          # (S, N, B)
+        mix = torch.einsum("snb,sbtj->sntj", alpha, p["_moves"])
+        mse = (((mix - joints) ** 2).mean((2, 3)) * valid).sum(1) / count
+        m = mse.detach().numpy()
+        start = m.copy() if start is None else start
+        if epoch % curve_every == 0:
+            curve.append(m.copy())
+        newly = (m <= model_config["routing_mse_threshold"]) & active.numpy()
+        if newly.any():
+            epochs[newly], converged[newly] = epoch, True
+            active &= ~torch.from_numpy(newly)
+        if epoch == max_epochs or not active.any():
+            break
+        grads = torch.autograd.grad(mse.sum(), [p[k] for k in ROUTING])
+        keep = active.to(dtype)
+        with torch.no_grad():
+            for k, g in zip(ROUTING, grads):
+                kk = keep.view(S, *([1] * (g.dim() - 1)))
+                m1[k].mul_(b1).add_(g, alpha=1 - b1)
+                m2[k].mul_(b2).addcmul_(g, g, value=1 - b2)
+                t = epoch + 1
+                p[k] -= kk * lr * (m1[k] / (1 - b1 ** t)) / ((m2[k] / (1 - b2 ** t)).sqrt() + 1e-8)
+    p = {k: v.detach() for k, v in p.items()}
+    return StageParams(p, epochs, converged, start, m, m, np.array(curve))
 
 
 def numpy_step(p, x, carry=None):
