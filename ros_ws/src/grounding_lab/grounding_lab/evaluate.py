@@ -366,6 +366,7 @@ def evaluate(run_dir, data_path=None):
     r["fig6"] = dendrograms(run, 2, "verb", run.dir / "fig6_verb_after_II.png")
     r["fig8"] = dendrograms(run, 3, "abstract_noun", run.dir / "fig8_noun_after_III.png")
     r["fig9"] = pca_figure(run, run.dir / "fig9_pca_II_vs_III.png")
+    r["provenance"] = run.blob.get("provenance")        # the training's: data set sha256, build, commit
     (run.dir / "evaluation.json").write_text(json.dumps(r, indent=2))
     write_report(run, r, run.dir / "report.md")
     return r
