@@ -1,4 +1,5 @@
 """Turn evaluation numbers into report.md, with the paper's claims beside ours."""
+from .provenance import label
 
 
 def pct(x):
@@ -27,7 +28,8 @@ def write_report(run, r, path):
     f7_rows = {k: len(r["fig7"][k]["rows"]) for k in ("iterative", "non_iterative")}
     trials = next(iter(r["incompatible"].values()))["trials_per_seed"]
     L = [f"# Grounding network evaluation: `{r['run']}`", "",
-         f"Preset **{r['preset']}**, {r['seeds']} seeds, data `{r['data']}`"
+         f"Preset **{r['preset']}** (stage I `{c.stage_one}`), {r['seeds']} seeds, data `{r['data']}` "
+         f"({label(r.get('provenance'))})"
          + (" (**synthetic** stand-in data)" if r["synthetic_data"] else "") + f", shipped seed {r['best_seed']} (lowest stage III training MSE; no figure below uses it).", "",
          f"Config: normalisation `{c.normalisation}`, optimizer `{c.optimizer}` (lr {c.learning_rate}"
          + (f", momentum {c.momentum}), " if c.optimizer == "momentum" else f", betas {c.adam_betas}), ")
