@@ -129,3 +129,25 @@ def test_size_matched_jordan(m2m):
     assert len(matched) == 1
     step = lay.n_in + 1 + lay.n_out          # one more hidden unit
     assert abs(sizes[matched[0]] - sizes["mtrnn"]) <= step / 2
+
+
+@pytest.mark.parametrize("n", [12, 24, 48])
+def test_grown_lexicons_reuse_the_recorded_actions(m2m, n):
+    from grounding_lab.grown import check, grown
+    d = m2m[0]
+    g = grown(d, n)
+    check(g)
+    assert len(g["lexicon"]["tools"]) == n and len(g["lexicon"]["actions"]) == len(d["lexicon"]["actions"])
+    recorded = {tuple(map(tuple, s["joints_rad"])) for s in d["sequences"]}
+    assert all(tuple(map(tuple, s["joints_rad"])) in recorded for s in g["sequences"])
+    assert sum(s["stage"] == 3 for s in g["sequences"]) == 2 * n
+
+
+def test_hold_out_removes_only_that_command(m2m):
+    from grounding_lab.train import held_out_dataset
+    d = m2m[0]
+    h = held_out_dataset(d, ["use  knife"])
+    gone = [s for s in d["sequences"] if s not in h["sequences"]]
+    assert [(s["stage"], s["action_word"], s["object_word"]) for s in gone] == [(3, "USE", "KNIFE")]
+    with pytest.raises(ValueError, match="no command"):
+        held_out_dataset(d, ["USE SPOON"])

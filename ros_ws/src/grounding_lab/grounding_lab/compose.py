@@ -55,7 +55,10 @@ class Scorer:
         self.names, self.targets = scoring.reference_targets(dataset)
         acts = dataset["lexicon"]["actions"]
         self.iterative_of = {a["name"]: a["iterative"] for a in acts}
-        self.tool_of = {a["name"]: a["tool"] for a in acts}
+        self.affords = {}           # a tool's actions, from the commands heard with it (grown lexicons share actions)
+        for seq in dataset["sequences"]:
+            if seq["stage"] == 2:
+                self.affords.setdefault(seq["tool"], set()).add(seq["action"])
 
     def patterns(self, seqs, silence=()):
         pats = build_patterns(self.dataset, seqs, self.config, self.lower, self.upper)
@@ -78,7 +81,7 @@ class Scorer:
         truth = np.array([self.names.index(a) for a in pats.actions])
         it = np.array([self.iterative_of[a] for a in self.names])
         cls = it[s["nearest"]] == it[truth][None]
-        tool_cols = np.array([[self.tool_of[b] == t for b in self.names] for t in pats.tools])
+        tool_cols = np.array([[b in self.affords.get(t, ()) for b in self.names] for t in pats.tools])
         pair = np.where(tool_cols[None], d, np.inf).argmin(-1) == truth[None]
         return {"command": s["correct_all"] & s["correct_class"], "class": cls, "pair": pair}
 
@@ -98,7 +101,7 @@ def shuffled(dataset, held, seed):
 _GENERATORS = {}      # jordan's stages I, II per (data, config, hidden): the transfer model's generator
 
 
-def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None):
+def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None, extra=None):
     """Stages I-III of every seed; [init params, after I, after II, after III] and the records."""
     fam = models.get(name)
     layout = Layout.of(dataset)
@@ -112,11 +115,11 @@ def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None):
         _GENERATORS[gen_key] = stages[:2]
     seconds = time.perf_counter() - t0
     if out_dir is not None:
-        save_run(out_dir, name, mc, config, dataset, lower, upper, stages)
+        save_run(out_dir, name, mc, config, dataset, lower, upper, stages, extra)
     return [init] + [r.params for r in stages], stages, seconds
 
 
-def save_run(out_dir, name, mc, config, dataset, lower, upper, stages):
+def save_run(out_dir, name, mc, config, dataset, lower, upper, stages, extra=None):
     """checkpoint.pt (every seed after every stage) and best.pt (the seed of lowest stage III training
     MSE, train.SHIPPED_SEED_CRITERION), each with its export for the live node."""
     seeds = seed_list(config)
@@ -128,12 +131,13 @@ def save_run(out_dir, name, mc, config, dataset, lower, upper, stages):
             b.update(w_in=b["params"]["w_in"], w_out=b["params"]["w_out"])
     best = seeds[int(np.argmin(stages[-1].mse_end))] if stages[-1].mse_end is not None else seeds[0]
     out_dir = Path(out_dir)
-    checkpoint.save(out_dir / "checkpoint.pt", config, dataset, lower, upper, blobs, seeds, best, model=name,
+    checkpoint.save(out_dir / "checkpoint.pt", config, dataset, lower, upper, blobs, seeds, best, extra, model=name,
                     model_config=mc)
     k = seeds.index(best)
     one = [dict(b, params=models.select(b["params"], slice(k, k + 1)),
                 **({"w_in": b["w_in"][k:k + 1], "w_out": b["w_out"][k:k + 1]} if "w_in" in b else {})) for b in blobs]
-    checkpoint.save(out_dir / "best.pt", config, dataset, lower, upper, one, [best], best, model=name, model_config=mc)
+    checkpoint.save(out_dir / "best.pt", config, dataset, lower, upper, one, [best], best, extra, model=name,
+                    model_config=mc)
     return best
 
 
@@ -215,7 +219,9 @@ def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_di
     log(f"{label(name, mc)}: full run {config.seeds} seeds in {secs:.0f} s; converged per stage "
         + ", ".join(f"{int(np.sum(r.converged))}/{len(r.converged)}" for r in stages))
     result = {"model": name, "label": label(name, mc), "model_config": mc, "config": config.to_dict(),
-              "data": str(config.data_path), "lexicon_sha256": dataset["lexicon_sha256"],
+              "data": str(config.data_path) + (f" grown to {dataset['grown_from']['tools']} tools (grounding_lab.grown)"
+                                               if "grown_from" in dataset else ""),
+              "lexicon_sha256": dataset["lexicon_sha256"],
               "n_params": models.n_params(by_stage[0]), "tools_per_abstract_word": tools_per_abstract_word(dataset),
               "chance": chance(dataset), "max_epochs": max_epochs or config.max_epochs,
               "fold_max_epochs": fold_epochs or config.max_epochs, "full_run_seconds": secs,
@@ -294,12 +300,17 @@ def main(argv=None):
     p.add_argument("--fold-epochs", type=int, help="held-out folds' stage III cap (default: the preset's)")
     p.add_argument("--quick", action="store_true", help="CI size: 3 seeds, 300 epochs")
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--grow", type=int, help="grow the data set's lexicon to this many tools (grounding_lab.grown: "
+                   "the recorded actions, new tools that look unlike the others)")
     a = p.parse_args(argv)
     torch.set_num_threads(a.threads)
     torch.set_flush_denormal(True)
     seeds, cap, fcap = (3, 300, 300) if a.quick else (a.seeds, a.max_epochs, a.fold_epochs)
     config = get_preset("default", data_path=a.data, seeds=seeds, max_epochs=cap, num_threads=a.threads)
     dataset = load_dataset(a.data)
+    if a.grow:
+        from .grown import grown
+        dataset = grown(dataset, a.grow)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

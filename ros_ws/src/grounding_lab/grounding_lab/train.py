@@ -11,7 +11,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from . import checkpoint, scoring
+from . import checkpoint, provenance, scoring
 from .config import PRESETS, get_preset
 from .data import DatasetError, load_dataset, normalisation_limits, stage_sequences
 from .patterns import build_patterns
@@ -96,7 +96,7 @@ def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, pr
     checkpoint.save(out / "best.pt", config, dataset, lower, upper, best_stages, [best], best)
     seed_epochs = int(sum(r.epochs.sum() for r in results))
     metrics = {
-        "config": config.to_dict(), "data": str(config.data_path),
+        "config": config.to_dict(), "data": str(config.data_path), "provenance": provenance.of(config),
         "synthetic_data": bool(dataset.get("synthetic", False)),
         "train_seconds": seconds, "seed_epochs": seed_epochs,
         "seed_epochs_per_s": seed_epochs / seconds if seconds > 0 else None,
@@ -111,18 +111,36 @@ def train_run(config, out, max_epochs=None, show_progress=True, dataset=None, pr
     return metrics
 
 
-def train_model_run(config, out, model, model_config=None, dataset=None):
+def held_out_dataset(dataset, commands):
+    """The dataset without the stage II/III sequences of these commands ("USE KNIFE"), which the
+    network then never hears; the lexicon, words and features stay, so the checkpoint is for the
+    same lexicon."""
+    wanted = {" ".join(c.upper().split()) for c in commands}
+    names = {f"{s['action_word']} {s['object_word']}" for s in dataset["sequences"] if s["stage"] > 1}
+    unknown = wanted - names
+    if unknown:
+        raise ValueError(f"--hold-out: no command {sorted(unknown)} in the dataset (its commands: e.g. "
+                         f"{sorted(names)[:3]})")
+    keep = [s for s in dataset["sequences"]
+            if s["stage"] == 1 or f"{s['action_word']} {s['object_word']}" not in wanted]
+    return dict(dataset, sequences=keep)
+
+
+def train_model_run(config, out, model, model_config=None, dataset=None, hold_out=()):
     """Any model family of grounding_lab.models through stages I-III for every seed: checkpoint.pt
-    and best.pt carrying the model's name and configuration, metrics.json."""
+    and best.pt carrying the model's name and configuration, metrics.json. hold_out: commands
+    never trained ("USE KNIFE"); metrics.json then holds their closed-loop figures per seed."""
     from . import compose, models
     out = Path(out)
-    dataset = load_dataset(config.data_path) if dataset is None else dataset
-    lower, upper = normalisation_limits(dataset, config)
+    full = load_dataset(config.data_path) if dataset is None else dataset
+    dataset = held_out_dataset(full, hold_out) if hold_out else full
+    lower, upper = normalisation_limits(full, config)
     mc = models.model_config(model, model_config, config)
     if model == "jordan":
         from dataclasses import replace
         config = replace(config, hidden=mc["hidden"])
-    by_stage, stages, seconds = compose.full_run(model, dataset, config, mc, lower, upper, None, out)
+    by_stage, stages, seconds = compose.full_run(model, dataset, config, mc, lower, upper, None, out,
+                                                 extra={"held_out": sorted(hold_out)} if hold_out else None)
     scorer = compose.Scorer(dataset, config, lower, upper)
     fig = compose.whole_run(model, scorer, mc, by_stage, stages)
     seeds = seed_list(config)
@@ -133,6 +151,14 @@ def train_model_run(config, out, model, model_config=None, dataset=None):
                "closed_loop_accuracy_mean": {k: v["mean"] for k, v in fig["intervals"].items()},
                "best_seed": seeds[int(np.argmin(stages[-1].mse_end))], "best_seed_criterion": SHIPPED_SEED_CRITERION,
                "seeds": seeds}
+    if hold_out:
+        scorer = compose.Scorer(full, config, lower, upper)
+        wanted = {" ".join(c.upper().split()) for c in hold_out}
+        seqs = [s for s in full["sequences"] if s["stage"] > 1 and f"{s['action_word']} {s['object_word']}" in wanted]
+        got = scorer.trials(model, by_stage[3], seqs, mc)
+        metrics["held_out"] = {"commands": sorted(wanted),
+                               **{m: v.mean(1).tolist() for m, v in got.items()},
+                               "best_seed_command": got["command"][seeds.index(metrics["best_seed"])].tolist()}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
 
@@ -152,6 +178,8 @@ def main(argv=None):
                    "mtrnn; docs/models.md); default jordan, the paper's network")
     p.add_argument("--model-config", default=None, help="JSON object of the model's own settings, e.g. "
                    "'{\"hidden\": 30}' (each family's DEFAULTS)")
+    p.add_argument("--hold-out", action="append", default=[], metavar="COMMAND",
+                   help="a command never trained, e.g. 'USE KNIFE' (repeatable); metrics.json gives its figures")
     a = p.parse_args(argv)
     if a.device == "cuda":
         import torch
@@ -164,8 +192,8 @@ def main(argv=None):
         p.error(f"--model: unknown model {a.model!r}; choose one of {', '.join(sorted(models.FAMILIES))}")
     try:
         mc = json.loads(a.model_config) if a.model_config else None
-        if a.model != "jordan" or mc:
-            m = train_model_run(config, a.out, a.model, mc)
+        if a.model != "jordan" or mc or a.hold_out:
+            m = train_model_run(config, a.out, a.model, mc, hold_out=a.hold_out)
             print(f"{a.model} ({m['n_params']} parameters): closed-loop accuracy " + ", ".join(
                 f"{k} {v:.3f}" for k, v in m["closed_loop_accuracy_mean"].items()) +
                 "; converged per stage " + ", ".join(f"{s['converged']}/{s['networks']}" for s in m["stages"].values())

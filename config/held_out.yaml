@@ -1,0 +1,25 @@
+# The many-to-many lexicon's model with one abstract command never heard (issue 28, item 7):
+# models/held_out.pt, the `transfer` family (docs/models.md) trained on data/dataset_many_to_many.json
+# without "USE KNIFE" (grounding_train --model transfer --hold-out "USE KNIFE"; its checkpoint's
+# extra.held_out names it). Layered on config/graph.yaml:
+#   scripts/run_graph.sh --model config/held_out.yaml
+#   scripts/demo.sh --model config/held_out.yaml "USE KNIFE" KNIFE
+# tests/lexicon/test_held_out_live.py sends that command to the live graph and checks the executed
+# action against the offline evaluation of the same checkpoint.
+/**/icub_bridge:
+  ros__parameters:
+    lexicon_path: data/lexicon_many_to_many.json
+
+/**/object_detector:
+  ros__parameters:
+    lexicon_path: data/lexicon_many_to_many.json
+
+/**/grounding_net:
+  ros__parameters:
+    checkpoint: models/held_out.pt
+    dataset: data/dataset_many_to_many.json
+
+/**/icub_viewer:
+  ros__parameters:
+    lexicon_path: data/lexicon_many_to_many.json
+    dataset: data/dataset_many_to_many.json
