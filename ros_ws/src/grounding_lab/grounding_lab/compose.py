@@ -105,12 +105,12 @@ def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None, 
     """Stages I-III of every seed; [init params, after I, after II, after III] and the records."""
     fam = models.get(name)
     layout = Layout.of(dataset)
-    extra = {} if name == "jordan" else dict(dataset=dataset, lower=lower, upper=upper)
-    init = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), **extra)
+    data_args = {} if name == "jordan" else dict(dataset=dataset, lower=lower, upper=upper)
+    init = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), **data_args)
     t0 = time.perf_counter()
     gen_key = (dataset["lexicon_sha256"], repr(config), mc["hidden"] if "hidden" in mc else None, max_epochs)
-    extra = {"generator_stages": _GENERATORS[gen_key]} if name == "transfer" and gen_key in _GENERATORS else {}
-    stages = fam.train_stages(dataset, config, mc, lower, upper, max_epochs, **extra)
+    shared = {"generator_stages": _GENERATORS[gen_key]} if name == "transfer" and gen_key in _GENERATORS else {}
+    stages = fam.train_stages(dataset, config, mc, lower, upper, max_epochs, **shared)
     if name == "jordan":
         _GENERATORS[gen_key] = stages[:2]
     seconds = time.perf_counter() - t0
