@@ -19,10 +19,11 @@
 #   scripts/generalise.sh --models-only    # only the model families (then the report)
 #   scripts/generalise.sh --models LIST    # which families (default jordan,transfer,mtrnn,jordan_matched)
 #   scripts/generalise.sh --seeds N        # the model families' seeds (default 25)
+#   scripts/generalise.sh --model-fold-epochs N  # their held-out folds' stage III cap (default 3000)
 set -euo pipefail
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
 quick=0; out=""; report_only=0; fold_cap=600; m2m_cap=1500; models_only=0
-model_list=jordan,transfer,mtrnn,jordan_matched; model_seeds=25
+model_list=jordan,transfer,mtrnn,jordan_matched; model_seeds=25; model_fold_cap=3000
 while [[ $# -gt 0 ]]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -34,12 +35,13 @@ while [[ $# -gt 0 ]]; do
     --models-only) models_only=1 ;;
     --models) model_list="${2:-}"; shift ;;
     --seeds) model_seeds="${2:-}"; shift ;;
+    --model-fold-epochs) model_fold_cap="${2:-}"; shift ;;
     *) echo "generalise.sh: unknown argument $1 (use --quick, --out DIR, --report-only, --fold-epochs N," \
          "--m2m-full-epochs N, --models-only, --models LIST, --seeds N, --help)" >&2; exit 2 ;;
   esac
   shift
 done
-for cap in "$fold_cap" "$m2m_cap"; do
+for cap in "$fold_cap" "$m2m_cap" "$model_fold_cap"; do
   [[ "$cap" =~ ^[0-9]+$ ]] || { echo "generalise.sh: an epoch cap is a whole number, not '$cap'" >&2; exit 2; }
 done
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
@@ -59,9 +61,12 @@ if [[ "$report_only" == 0 ]]; then
   [[ -f data/dataset_many_to_many.json ]] || bash scripts/make_dataset.sh --lexicon data/lexicon_many_to_many.json \
       --output data/dataset_many_to_many.json --figure ""
   mkdir -p "$out"
-  echo "== every model family ($model_list) on held-out commands: many-to-many lexicon, then the paper's (nice 10)"
-  if [[ "$quick" == 1 ]]; then msize=(--quick --splits loo); else msize=(--seeds "$model_seeds"); fi
-  for lex in many_to_many:data/dataset_many_to_many.json paper:data/dataset_v1.json; do
+  echo "== every model family ($model_list) on held-out commands: many-to-many lexicon, then the paper's"
+  echo "   (--quick: the many-to-many lexicon, leave-one-out, 3 seeds x 300 epochs; nice 10)"
+  lexicons=(many_to_many:data/dataset_many_to_many.json paper:data/dataset_v1.json)
+  if [[ "$quick" == 1 ]]; then msize=(--quick --splits loo); lexicons=("${lexicons[0]}")
+  else msize=(--seeds "$model_seeds" --fold-epochs "$model_fold_cap"); fi
+  for lex in "${lexicons[@]}"; do
     nice -n 10 "$PY" -m grounding_lab.compose --data "${lex#*:}" --out "$out/models/${lex%%:*}" \
         --models "$model_list" "${msize[@]}" 2>&1 | sed -u "s/^/[models ${lex%%:*}] /"
   done

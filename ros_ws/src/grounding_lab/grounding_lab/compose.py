@@ -219,6 +219,7 @@ def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_di
     log(f"{label(name, mc)}: full run {config.seeds} seeds in {secs:.0f} s; converged per stage "
         + ", ".join(f"{int(np.sum(r.converged))}/{len(r.converged)}" for r in stages))
     result = {"model": name, "label": label(name, mc), "model_config": mc, "config": config.to_dict(),
+              "command": "python -m grounding_lab.compose " + " ".join(sys.argv[1:]),
               "data": str(config.data_path) + (f" grown to {dataset['grown_from']['tools']} tools (grounding_lab.grown)"
                                                if "grown_from" in dataset else ""),
               "lexicon_sha256": dataset["lexicon_sha256"],

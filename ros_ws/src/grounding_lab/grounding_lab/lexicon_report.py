@@ -385,6 +385,49 @@ def paired_models(by, split, ref="jordan"):
     return L
 
 
+def reading(res):
+    """What the figures say, per lexicon and split, read from them (nothing typed in)."""
+    L = []
+    for lex, by in sorted(res.items()):
+        for split in ("loo", "tool_pairs"):
+            for lab, r in sorted(by.items()):
+                sp = r["splits"].get(split)
+                if not sp or not sp.get("applicable"):
+                    continue
+                i, t = sp["intervals"], sp["tests"]
+                held, null = i["held_out"]["command"]["mean"], i["stage_II_only"]["command"]["mean"]
+                below = t["held_out_vs_stage_II_only"]["command"]
+                gen = r["full_run"]["intervals"]["after_II_basic"]["mean"]
+                if below["p"] < 0.05 and below["mean_difference"] < 0:
+                    L.append(f"- {lex}, {split}, {lab}: held out {pct(held)} is **below its null** before any abstract "
+                             f"word ({pct(null)}; {p(below)}): learning the word on the other tools hurts the "
+                             "never-heard command (negative transfer).")
+                elif sp["verdict"]["command"]:
+                    pair = i["held_out"]["pair"]["mean"]
+                    L.append(f"- {lex}, {split}, {lab}: held out {pct(held)} beats every null. Pair accuracy "
+                             f"{pct(pair)} (the right one of the tool's actions), command accuracy {pct(held)}; its "
+                             f"generator's basic commands after stage II: {pct(gen)} (a held-out command can only be "
+                             "as right as the movement the generator makes for the basic command it is carried to).")
+                else:
+                    L.append(f"- {lex}, {split}, {lab}: held out {pct(held)}, null {pct(null)}: not shown to differ "
+                             f"({p(below)}).")
+    return L
+
+
+def cost_table(res):
+    L = ["| lexicon | model | seeds | full run s (cap per stage) | held-out splits s (fold cap) |", "|---|---|---|---|---|"]
+    total = 0.0
+    for lex, by in sorted(res.items()):
+        for lab, r in sorted(by.items()):
+            splits = sum(sp.get("seconds", 0) for sp in r["splits"].values())
+            total += r["seconds"]
+            L.append(f"| {lex} | {lab} | {r['config']['seeds']} | {r['full_run_seconds']:.0f} ({r['max_epochs']}) | "
+                     f"{splits:.0f} ({r['fold_max_epochs']}) |")
+    return L + ["", f"Summed over these runs: {total / 60:.0f} minutes of wall time (they ran up to three at once under "
+                "nice 10 on the shared 2-core machine, other people's trainings beside them; compare "
+                "within the table only)."]
+
+
 def models_section(d):
     res = model_results(d)
     if not res:
@@ -396,7 +439,7 @@ def models_section(d):
          "one line per model (mean, 95% t-interval over seeds), each model's null before any abstract word "
          "(dashed) and chance. Made by `python -m grounding_lab.compose` (docs/models.md); every model goes "
          "through the same evaluation. Points of lexicons not run are absent.", "",
-         "### Goals", ""] + goals_table(res) + [""]
+         "### Goals", ""] + goals_table(res) + ["", "### What the figures say", ""] + reading(res) + [""]
     for lex, by in sorted(res.items()):
         any_r = next(iter(by.values()))
         L += [f"### {lex} (`{any_r['data']}`, {any_r['tools_per_abstract_word']} tools per abstract word, "
@@ -422,6 +465,7 @@ def models_section(d):
                         L.append(f"- {lab}, per fold (command accuracy): " + ", ".join(
                             f"{f['held_out']} {pct(f['command'])}" for f in sp["folds"]) + ".")
                 L.append("")
+    L += ["### Cost", ""] + cost_table(res) + [""]
     return L
 
 

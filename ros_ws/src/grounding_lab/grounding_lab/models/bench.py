@@ -58,6 +58,7 @@ def main(argv=None):
     config = get_preset("default", data_path=a.data, seeds=a.seeds, num_threads=1)
     line = {"benchmark": "models_train", "time": time.strftime("%Y-%m-%dT%H:%M:%S"), "data": a.data,
             "seeds": a.seeds, "epochs": a.epochs, "dtype": config.dtype, "threads": 1,
+            "fused_build": os.environ.get("GROUNDING_LAB_BUILD", "portable"),
             "load_1min": round(os.getloadavg()[0], 2), "cpu": platform.processor() or platform.machine(),
             "models": {name: measure(name, dataset, config, a.epochs) for name in models.FAMILIES}}
     text = json.dumps(line)
