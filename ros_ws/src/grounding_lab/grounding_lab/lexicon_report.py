@@ -174,8 +174,7 @@ def write(dirpath):
 def goal_line(m2m):
     """Issue 10's goal on the many-to-many lexicon, met or not, from the held-out means."""
     reached = [s for s, r in m2m["splits"].items() if r.get("applicable") and r["intervals"]["held_out"]["mean"] >= GOAL]
-    return (f"Issue 10's goal for this run of the reference model `jordan` (>= {pct(GOAL)} on held-out abstract "
-            "commands, many-to-many lexicon): "
+    return (f"Goal (>= {pct(GOAL)} on held-out abstract commands, many-to-many lexicon): "
             + (f"reached on {', '.join(reached)}." if reached else "**not reached** on any split; the figures "
                "are what was measured."))
 
