@@ -333,7 +333,8 @@ def goals_table(res):
         null = i["stage_II_only"]["command"]["mean"]
         if lex == "paper":
             ok = held >= 0.95 and held - null >= 0
-            measured = f"held out {ci(i['held_out']['command'])}, null {ci(i['stage_II_only']['command'])}"
+            measured = (f"held out {ci(i['held_out']['command'])}, null {ci(i['stage_II_only']['command'])} "
+                        f"(held out - null {100 * (held - null):+.1f} pts)")
         elif lex == "many_to_many":
             ok = held >= 0.90 and trained >= 0.95 and sp["verdict"]["command"]
             measured = (f"held out {ci(i['held_out']['command'])}, trained {ci(i['trained_commands']['command'])}, "
@@ -443,6 +444,10 @@ def models_section(d):
         any_r = next(iter(by.values()))
         L += [f"### {lex} (`{any_r['data']}`, {any_r['tools_per_abstract_word']} tools per abstract word, "
               f"chance {pct(any_r['chance'])})", ""]
+        if lex == "paper":
+            L += ["Each tool here affords one action, so pair accuracy is 100% for any movement and the tool alone "
+                  "names the action: a held-out figure equal to its null is what a model that only reads the tool "
+                  "gets, and composition cannot be shown on this lexicon.", ""]
         L += ["Full runs (every command trained; closed-loop command accuracy):", "",
               "| model | parameters | seeds | after II (basic) | after III (all) | after III (abstract) | "
               "converged per stage (cap) | full run s |", "|---|---|---|---|---|---|---|---|"]
