@@ -151,3 +151,19 @@ def test_hold_out_removes_only_that_command(m2m):
     assert [(s["stage"], s["action_word"], s["object_word"]) for s in gone] == [(3, "USE", "KNIFE")]
     with pytest.raises(ValueError, match="no command"):
         held_out_dataset(d, ["USE SPOON"])
+
+
+def test_grounding_train_model_option(m2m, tmp_path):
+    from grounding_lab import train
+    train.main(["--model", "jordan", "--model-config", '{"hidden": 5}', "--seeds", "1", "--max-epochs", "3",
+                "--data", str(M2M), "--out", str(tmp_path / "j5"), "--quiet"])
+    blob = checkpoint.read(tmp_path / "j5" / "checkpoint.pt")
+    assert checkpoint.model_of(blob) == ("jordan", {"hidden": 5})
+    assert blob["stages"][2]["w_in"].shape[-1] == 5
+    train.main(["--model", "transfer", "--seeds", "1", "--max-epochs", "3", "--data", str(M2M), "--out",
+                str(tmp_path / "t"), "--quiet", "--hold-out", "MAKE SAW"])
+    blob = checkpoint.read(tmp_path / "t" / "checkpoint.pt")
+    assert checkpoint.model_of(blob)[0] == "transfer" and blob["extra"] == {"held_out": ["MAKE SAW"]}
+    with pytest.raises(SystemExit) as e:
+        train.main(["--model", "nope", "--out", str(tmp_path / "x")])
+    assert e.value.code == 2
