@@ -281,7 +281,7 @@ def models_figure(res, path):
     fig, ax = plt.subplots(figsize=(9, 4.8))
     chance_pts = {}
     for i, (lab, pts) in enumerate(sorted(lines.items())):
-        pts.sort()
+        pts.sort(key=lambda q: q[0])
         x = np.array([q[0] for q in pts], float) * (1 + 0.04 * (i - (len(lines) - 1) / 2))
         m = np.array([q[1]["mean"] for q in pts])
         lo = m - np.clip([q[1]["ci95"][0] for q in pts], 0, 1)
