@@ -254,9 +254,13 @@ def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_di
 
 
 def tools_per_abstract_word(dataset):
-    """The most tools any abstract word is heard with (the x axis of the report's figure)."""
-    acts = dataset["lexicon"]["actions"]
-    return max(len({a["tool"] for a in acts if a["abstract"] == w}) for w in dataset["lexicon"]["abstract_words"])
+    """The most tools any abstract word is heard with (the x axis of the report's figure), from the
+    stage III commands (a grown lexicon's tools share the recorded actions)."""
+    heard = {}
+    for s in dataset["sequences"]:
+        if s["stage"] == 3:
+            heard.setdefault(s["action_word"], set()).add(s["object_word"])
+    return max(len(t) for t in heard.values())
 
 
 def chance(dataset):

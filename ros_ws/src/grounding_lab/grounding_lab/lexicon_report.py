@@ -263,6 +263,20 @@ def model_results(d):
     return out
 
 
+def tools_per_word(r):
+    """Tools per abstract word, read from the held-out commands the run's splits name (every abstract
+    command is held out once across a split's folds)."""
+    for sp in r["splits"].values():
+        if sp.get("applicable"):
+            tools = {}
+            for f in sp["folds"]:
+                for cmd in f["held_out"].split(" + "):
+                    word, tool = cmd.split(" ", 1)
+                    tools.setdefault(word, set()).add(tool)
+            return max(len(t) for t in tools.values())
+    return r["tools_per_abstract_word"]
+
+
 def models_figure(res, path):
     """Held-out command accuracy (leave-one-out) against tools per abstract word, one line per
     model with 95% intervals, chance and each model's stage-II-only null (dashed)."""
@@ -276,7 +290,7 @@ def models_figure(res, path):
         for lab, r in by.items():
             sp = r["splits"].get("loo")
             if sp and sp.get("applicable"):
-                lines.setdefault(lab, []).append((r["tools_per_abstract_word"], sp["intervals"]["held_out"]["command"],
+                lines.setdefault(lab, []).append((tools_per_word(r), sp["intervals"]["held_out"]["command"],
                                                   sp["intervals"]["stage_II_only"]["command"], r["chance"]))
     fig, ax = plt.subplots(figsize=(9, 4.8))
     chance_pts = {}
@@ -442,7 +456,7 @@ def models_section(d):
          "### Goals", ""] + goals_table(res) + ["", "### What the figures say", ""] + reading(res) + [""]
     for lex, by in sorted(res.items()):
         any_r = next(iter(by.values()))
-        L += [f"### {lex} (`{any_r['data']}`, {any_r['tools_per_abstract_word']} tools per abstract word, "
+        L += [f"### {lex} (`{any_r['data']}`, {tools_per_word(any_r)} tools per abstract word, "
               f"chance {pct(any_r['chance'])})", ""]
         if lex == "paper":
             L += ["Each tool here affords one action, so pair accuracy is 100% for any movement and the tool alone "
