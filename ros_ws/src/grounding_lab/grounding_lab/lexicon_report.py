@@ -355,7 +355,11 @@ def goals_table(res):
                         f"beats every null: {'yes' if sp['verdict']['command'] else 'no'}")
         else:
             ok = held >= 0.90
-            measured = f"held out {ci(i['held_out']['command'])}"
+            measured = (f"held out {ci(i['held_out']['command'])} ({r['config']['seeds']} seeds); pair "
+                        f"{ci(i['held_out']['pair'])}, class {ci(i['held_out']['class'])}; its generator's basic "
+                        f"commands after stage II {ci(r['full_run']['intervals']['after_II_basic'])}, stage II "
+                        f"converged {r['full_run']['stages'][1]['converged']}/{r['full_run']['stages'][1]['networks']} "
+                        f"at the cap of {r['max_epochs']}")
         L.append(f"| {what} | {goal} | {lab} | {measured} | **{'met' if ok else 'not shown'}** |")
     return L
 
@@ -423,8 +427,10 @@ def reading(res):
                              f"generator's basic commands after stage II: {pct(gen)} (a held-out command can only be "
                              "as right as the movement the generator makes for the basic command it is carried to).")
                 else:
+                    few = (f" With {below['n']} seeds the smallest two-sided Wilcoxon p is {2 / 2 ** below['n']:.3g}, "
+                           "so no difference can be shown." if below["n"] <= 5 else "")
                     L.append(f"- {lex}, {split}, {lab}: held out {pct(held)}, null {pct(null)}: not shown to differ "
-                             f"({p(below)}).")
+                             f"({p(below)}).{few}")
     return L
 
 
