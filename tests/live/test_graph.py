@@ -1,6 +1,7 @@
 """System tests of the live graph: the paper's behaviours executed on the simulated robot."""
 import os
 
+import numpy as np
 import pytest
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT, NodeProcess, child_pids, realtime_permitted, thread_policies, wait_for
@@ -97,9 +98,8 @@ def offline_summary(path, text, tool):
 
 INCOMPATIBLE = [('USE HAMMER', 'KNIFE', 'HIT'), ('CHOP HAMMER', 'KNIFE', 'HIT'), ('DRAW KNIFE', 'KNIFE', 'DRAW'),
                 ('USE KNIFE', 'HAMMER', 'CHOP'), ('USE PENCIL', 'BRUSH', 'DRAW'), ('HIT HAMMER', 'KNIFE', 'HIT')]
-# Where the offline rollout's two distances differ by less than this share, which one the
-# movement follows is a toss-up for millimetres of live tracking: such a condition is measured
-# and reported, not asserted.
+# Where the offline rollout's two distances differ by less than this share, which cue the
+# movement follows is a toss-up for millimetres of live tracking: not asserted there.
 CLEAR_MARGIN = 0.25
 
 
@@ -112,35 +112,39 @@ def margin(dtw, seen_action, word_action):
     return abs(a - b) / min(a, b)
 
 
+def profile(dtw):
+    """A movement's DTW distances to the 12 trained actions, in one order."""
+    return np.array([dtw[name] for name in sorted(dtw)])
+
+
+@pytest.fixture(scope='module')
+def offline_profiles():
+    """The offline closed-loop rollout of every incompatible condition (the evaluation's)."""
+    return {(text, seen): offline_summary(default_checkpoint(), text, seen)['dtw'] for text, seen, _ in INCOMPATIBLE}
+
+
 @pytest.mark.parametrize('text, seen, word_action', INCOMPATIBLE,
                          ids=['noun-abstract', 'noun-basic', 'verb', 'noun-abstract-2', 'noun-abstract-3', 'clean'])
-def test_incompatible_condition_live_matches_the_evaluation(live, text, seen, word_action):
-    """The paper's question: with words and the seen tool in conflict, which one does the
-    movement follow? Live, the answer must be the one the evaluation's closed-loop rollout
-    of the same network gives (the trajectory nearer, by DTW, to the seen tool's action or to
-    the words' action), wherever the rollout's answer is clear (CLEAR_MARGIN). The exact
-    nearest of all 12 is not compared: conflicting inputs give blended movements, and a
-    blend's nearest neighbour flips with millimetres of tracking."""
+def test_incompatible_condition_live_matches_the_evaluation(live, offline_profiles, text, seen, word_action):
+    """The paper's question: with words and the seen tool in conflict, what does the movement
+    do? Live, per trial, it must be the movement the evaluation's closed-loop rollout of the
+    same network gives for these inputs: its DTW distances to the 12 actions nearer that
+    rollout's than any other condition's (which a network that ignored the words or the seen
+    tool would miss). Which cue it follows (nearer the seen tool's action or the words') is
+    asserted where the rollout's answer is clear (CLEAR_MARGIN); conflicting inputs give blends
+    whose nearest action flips with millimetres of tracking."""
     seen_action = LEXICON.action_for_tool(seen).name
-    offline = offline_summary(default_checkpoint(), text, seen)
+    offline = offline_profiles[(text, seen)]
     live.place(seen, FEATURES[seen])
     done = expect_done(live.say(text))
+    distance = {key: float(np.linalg.norm(profile(done['dtw']) - profile(dtw)))
+                for key, dtw in offline_profiles.items()}
     measured = (f'{text} seeing {seen}: live follows the {follows(done["dtw"], seen_action, word_action)}, '
-                f'offline the {follows(offline["dtw"], seen_action, word_action)}; offline margin '
-                f'{margin(offline["dtw"], seen_action, word_action):.0%}, live '
-                f'{margin(done["dtw"], seen_action, word_action):.0%}')
-    if margin(offline['dtw'], seen_action, word_action) < CLEAR_MARGIN:
-        pytest.skip(f'not a clear condition for this model ({measured})')
-    assert follows(done['dtw'], seen_action, word_action) == follows(offline['dtw'], seen_action, word_action), \
-        measured
-
-
-def test_the_incompatible_conditions_include_clear_ones_for_the_shipped_model():
-    """The test above asserts only clear conditions: the shipped model must have some."""
-    clear = [text for text, seen, word_action in INCOMPATIBLE
-             if margin(offline_summary(default_checkpoint(), text, seen)['dtw'],
-                       LEXICON.action_for_tool(seen).name, word_action) >= CLEAR_MARGIN]
-    assert len(clear) >= 3, clear
+                f'offline the {follows(offline, seen_action, word_action)} (offline margin '
+                f'{margin(offline, seen_action, word_action):.0%}); live profile to each rollout: {distance}')
+    assert min(distance, key=distance.get) == (text, seen), measured
+    if margin(offline, seen_action, word_action) >= CLEAR_MARGIN:
+        assert follows(done['dtw'], seen_action, word_action) == follows(offline, seen_action, word_action), measured
 
 
 def test_the_control_path_runs_at_real_time_priority_unless_told_not_to(live, ros_env, tmp_path):
