@@ -19,7 +19,10 @@ LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
 
 
 def executable(name: str) -> str:
-    """A node's (or tool's) executable: the one beside this Python (the venv's), else on PATH."""
+    """A node's (or tool's) executable: a path as given; a name, the one beside this Python
+    (the venv's), else on PATH."""
+    if '/' in name:
+        return name
     beside = Path(sys.executable).with_name(name)
     return str(beside) if beside.exists() else name
 
