@@ -66,7 +66,8 @@ def generalisation_section(name, g):
         return [f"### {name}", "", "Not run.", ""]
     cfg = g["config"]
     L = [f"### {name}", "",
-         f"Data `{g['data']}`; {cfg['seeds']} seeds, default preset; held-out folds trained up to "
+         f"Data `{g['data']}`; {cfg['seeds']} seeds, preset `{cfg.get('preset', '?')}` with stage I "
+         f"`{cfg.get('stage_one', '?')}` (from the run's config); held-out folds trained up to "
          f"{g['fold_max_epochs']} epochs per stage (full run: {cfg['max_epochs']}).", "",
          "Whole run, every command trained (closed loop, after III):", "",
          "| figure | mean [95% t-interval] |", "|---|---|"]
