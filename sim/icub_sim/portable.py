@@ -35,8 +35,11 @@ def is_portable(environ=os.environ) -> bool:
     return all(environ.get(k, '').startswith(v) for k, v in PORTABLE_ENV.items())
 
 
-def main() -> int:
+def main(argv=None) -> int:
     """Print the portable environment as shell exports."""
+    import argparse
+    argparse.ArgumentParser(prog='python -m icub_sim.portable',
+                            description='Print the portable environment as shell exports.').parse_args(argv)
     env = portable_environ()
     for key in (*PORTABLE_ENV, PORTABLE_MARK):
         print(f'export {key}={shlex.quote(env[key])}')
