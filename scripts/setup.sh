@@ -72,6 +72,8 @@ PY
   echo "$want" > "$stamp"
 fi
 
+bash scripts/build_msgs.sh  # the robot driver's messages (yarp_control_msgs), built into .venv
+
 # The fused C++ trainer (grounding_lab/fused.cpp) is compiled once per machine with g++ into
 # ~/.cache/grounding_lab; without it training falls back to the slower torch engine.
 if ! "$VENV/bin/python" -m grounding_lab.fused >/dev/null; then
