@@ -6,19 +6,14 @@ comes back with the warnings the node should log (a clamped position is executed
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+
+# The joint rule is shared with the real robot's adapter, so it lives in a pure package.
+from icub_sim.joint_commands import JointCommand, RobotCommandError, validate_joint_command
+
+__all__ = ['JointCommand', 'ObjectCommand', 'RobotCommandError', 'parse_object_command', 'validate_joint_command']
 
 NONE_WORD = 'NONE'
-
-
-class RobotCommandError(ValueError):
-    """A command the bridge will not execute; the text says why."""
-
-
-@dataclass(frozen=True)
-class JointCommand:
-    targets: dict[str, float]
-    warnings: tuple[str, ...] = field(default_factory=tuple)
 
 
 @dataclass(frozen=True)
@@ -28,34 +23,6 @@ class ObjectCommand:
     x: float | None = None
     y: float | None = None
     yaw: float = 0.0
-
-
-def validate_joint_command(names, positions, limits: dict[str, tuple[float, float]],
-                           group: str) -> JointCommand:
-    """Targets by name for the joints of `group` (whose limits are given), clamped into them."""
-    if not names:
-        raise RobotCommandError(f'{group} command is empty')
-    if len(names) != len(positions):
-        raise RobotCommandError(f'{group} command has {len(names)} names but {len(positions)} positions')
-    unknown = [n for n in names if n not in limits]
-    if unknown:
-        raise RobotCommandError(f'{group} command names unknown joint(s) {", ".join(map(repr, unknown))}; '
-                           f'{group} joints are {", ".join(limits)}')
-    repeated = sorted({n for n in names if list(names).count(n) > 1})
-    if repeated:
-        raise RobotCommandError(f'{group} command names joint(s) more than once: {", ".join(repeated)}')
-    bad = [f'{n}={p}' for n, p in zip(names, positions) if not math.isfinite(p)]
-    if bad:
-        raise RobotCommandError(f'{group} command has non-finite position(s): {", ".join(bad)}')
-    targets, warnings = {}, []
-    for name, position in zip(names, positions):
-        lower, upper = limits[name]
-        clamped = min(max(position, lower), upper)
-        if clamped != position:
-            warnings.append(f'{name}: {position:.4f} rad is outside [{lower:.4f}, {upper:.4f}], '
-                            f'clamped to {clamped:.4f}')
-        targets[name] = clamped
-    return JointCommand(targets, tuple(warnings))
 
 
 def parse_object_command(text: str, tool_names) -> ObjectCommand:
