@@ -1,12 +1,16 @@
 # Sourced by every script: the project's venv and a ROS 2 graph that stays on this machine
 # unless the user chose otherwise.
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# (run_graph.sh --robot real sets ICUB_DISCOVERY_FROM_USER: the robot is another host, so the
+# range is whatever the user set, or ROS 2's own default.)
+if [[ -z "${ICUB_DISCOVERY_FROM_USER:-}" ]]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+fi
 export PATH="$ROOT/.venv/bin:$PATH"
 # Under LOCALHOST, Fast DDS's shared memory with room for camera frames (docs/architecture.md,
 # "Shared memory: a segment with room"); a profile the user named is kept. The nodes choose it
 # themselves too (icub_ros.transport); this is for every other process: the recorder, the tests.
-if [[ "$ROS_AUTOMATIC_DISCOVERY_RANGE" == LOCALHOST ]]; then
+if [[ "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" == LOCALHOST ]]; then
   export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE-$ROOT/config/fastdds.xml}"
 fi
 export PYTHONUNBUFFERED=1

@@ -18,12 +18,21 @@
 #   --sim-time       every node on the bridge's /clock (use_sim_time:=true)
 #   --step-period    the network's step (default: the runner's, 0.3 s); the bridge's arm moves in
 #                    two thirds of it (icub_graph.timing)
+#   --robot real     a real iCub through yarp-devices-ros2: icub_real_adapter in the bridge's place,
+#                    with config/real_icub.yaml; ROS_AUTOMATIC_DISCOVERY_RANGE is left as the user
+#                    set it (the robot is on another host); docs/real_icub.md
+#   scripts/run_graph.sh --robot real [--params-file lab.yaml]
 # Environment: GRAPH_LOG_DIR (logs, default out/logs), GRAPH_READY_FILE (touched once up).
 # The bridge and the network run at real-time priority (SCHED_FIFO 40) where the machine permits
 # it, on one machine (LOCALHOST discovery); ICUB_ROS_REALTIME_PRIORITY=N picks another, 0 none.
 set -euo pipefail
 for arg in "$@"; do  # --help before any setup or start
   if [[ "$arg" == -h || "$arg" == --help ]]; then sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0; fi
+done
+previous=''
+for arg in "$@"; do  # a real robot is on the lab's network: env.sh then leaves discovery to the user
+  [[ "$arg" == --robot=real || ( "$previous" == --robot && "$arg" == real ) ]] && export ICUB_DISCOVERY_FROM_USER=1
+  previous="$arg"
 done
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$ROOT"

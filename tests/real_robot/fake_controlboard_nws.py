@@ -24,11 +24,17 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from yarp_control_msgs.msg import Position, PositionDirect, Velocity
-from yarp_control_msgs.srv import (GetAvailableControlModes, GetControlModes, GetJointsNames, GetPosition,
-                                   GetVelocity, SetControlModes)
+from yarp_control_msgs.srv import (
+    GetAvailableControlModes,
+    GetControlModes,
+    GetJointsNames,
+    GetPosition,
+    GetVelocity,
+    SetControlModes,
+)
 
 from icub_bridge.simulation import BridgeConfig, BridgeCore, home_arm_positions
-from icub_ros import paths, qos
+from icub_ros import paths
 from icub_ros.images import camera_info_msg, image_msg
 from icub_ros.node_main import main_for
 from icub_sim.robot import ARM_JOINTS, NECK_JOINTS, TORSO_JOINTS
@@ -87,8 +93,9 @@ class FakeControlBoardNws(Node):
         prefix = param('msgs_name', '/icub/control')
         self.motor_log = param('motor_log', '')
         home, _ = home_arm_positions(paths.share_file('icub_bridge', paths.DATASET))
-        self.core = BridgeCore.create(BridgeConfig(lexicon_path=str(paths.share_file('icub_bridge', paths.LEXICON)),
-                                                   start_arm=tuple(home), camera_period=1.0 / param('camera_rate', 15.0)))
+        lexicon = str(paths.share_file('icub_bridge', paths.LEXICON))
+        self.core = BridgeCore.create(BridgeConfig(lexicon_path=lexicon, start_arm=tuple(home),
+                                                   camera_period=1.0 / param('camera_rate', 15.0)))
         tool = param('tool', '')
         if tool:
             self.core.place_object(tool)
@@ -176,7 +183,8 @@ class FakeControlBoardNws(Node):
         return self._values(request, response, 'positions', [float(v) for v in self.core.world.robot.positions(JOINTS)])
 
     def _get_velocity(self, request, response):
-        return self._values(request, response, 'velocities', [float(v) for v in self.core.world.robot.velocities(JOINTS)])
+        velocities = [float(v) for v in self.core.world.robot.velocities(JOINTS)]
+        return self._values(request, response, 'velocities', velocities)
 
     def _set_modes(self, request, response):
         response.response = self.board.set_modes(request.names, request.modes)

@@ -13,7 +13,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', [ROOT + 'config/graph.yaml', ROOT + 'config/fastdds.xml']),
+        ('share/' + package_name + '/config',
+         [ROOT + 'config/graph.yaml', ROOT + 'config/fastdds.xml', ROOT + 'config/real_icub.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

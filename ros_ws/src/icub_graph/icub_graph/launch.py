@@ -16,6 +16,10 @@ from .cli import UsageError
 from .timing import STEP_PERIOD_S, arm_move_time
 
 LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'fatal')
+ROBOTS = ('sim', 'real')
+# --robot real: the adapter to yarp-devices-ros2 stands where the bridge stands, with its file.
+REAL_ADAPTER = 'icub_real_adapter'
+REAL_PARAMS_FILE = 'config/real_icub.yaml'
 
 
 def executable(name: str) -> str:
@@ -37,6 +41,7 @@ class GraphConfig:
     sim_time: bool = False
     namespace: str = ''                   # '/robot1': every node under it (__ns)
     extra: dict = field(default_factory=dict)   # node -> more ROS arguments, given last
+    robot: str = 'sim'                    # 'real': icub_real_adapter in place of icub_bridge
 
     def check(self) -> None:
         """UsageError naming a bad setting (before anything starts)."""
@@ -47,9 +52,18 @@ class GraphConfig:
                 raise UsageError(f'no {kind} file {path}')
         if self.step_period is not None and not 0.02 <= self.step_period <= 10.0:
             raise UsageError(f'--step-period must be between 0.02 and 10 s, not {self.step_period:g}')
+        if self.robot not in ROBOTS:
+            raise UsageError(f'--robot must be {" or ".join(ROBOTS)}, not {self.robot!r}')
+        if self.robot == 'real' and self.sim_time:
+            raise UsageError('--sim-time follows the simulator\'s /clock; a real robot has none')
+
+    def nodes(self) -> tuple[str, ...]:
+        """The graph's nodes in start order: the robot's driver first."""
+        return NODES if self.robot == 'sim' else (REAL_ADAPTER,) + NODES[1:]
 
     def params_files(self) -> list[Path]:
-        return [params_file()] + [Path(p) for p in (self.model_params, self.user_params) if p]
+        robot = [params_file().with_name(Path(REAL_PARAMS_FILE).name)] if self.robot == 'real' else []
+        return [params_file()] + robot + [Path(p) for p in (self.model_params, self.user_params) if p]
 
     def step_period_in_force(self) -> float:
         """The network's step period: as asked, else the last params file that sets it, else
@@ -71,6 +85,8 @@ class GraphConfig:
         period = self.step_period_in_force()
         if name == 'icub_bridge':
             args += ['-p', f'arm_move_time:={arm_move_time(period)}']
+        elif name == REAL_ADAPTER:
+            args += ['-p', f'move_time:={arm_move_time(period)}']
         elif name == 'grounding_net':
             args += ['-p', f'step_period:={period}']
             if self.checkpoint:
@@ -81,4 +97,4 @@ class GraphConfig:
         return [executable(name), *self.arguments(name)]
 
 
-__all__ = ['NODES', 'GraphConfig', 'LOG_LEVELS', 'executable']
+__all__ = ['NODES', 'GraphConfig', 'LOG_LEVELS', 'REAL_ADAPTER', 'ROBOTS', 'executable']

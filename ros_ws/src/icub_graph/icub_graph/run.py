@@ -18,7 +18,6 @@ import rclpy
 from rclpy.signals import SignalHandlerOptions
 
 from icub_ros import paths, transport
-from icub_ros.graph import NODES
 
 from .cli import Parser, guarded
 from .client import GraphClient
@@ -43,6 +42,8 @@ def parse(argv):
     parser.add_argument('--params-file', default='', help="a user's YAML layered on top")
     parser.add_argument('--max-restarts', type=int, default=5, help='per node (0: a death stops the graph)')
     parser.add_argument('--sim-time', action='store_true', help="every node on the bridge's /clock")
+    parser.add_argument('--robot', default='sim', help='sim (the bridge) or real (icub_real_adapter, '
+                        'config/real_icub.yaml)')
     args = parser.parse_args(argv)
     if args.max_restarts < 0:
         parser.error(f'--max-restarts needs a count, not {args.max_restarts}')
@@ -71,7 +72,7 @@ def wait_up(supervisor: Supervisor, stop: StopSignal) -> bool:
         while time.monotonic() < deadline and not stop.received:
             if not supervisor.poll():
                 return False
-            if not client.missing_nodes(NODES, 0.5):
+            if not client.missing_nodes(supervisor.nodes, 0.5):
                 return True
         return False
     finally:
@@ -83,7 +84,7 @@ def _main(argv=None) -> int:
     args = parse(sys.argv[1:] if argv is None else argv)
     stop = StopSignal()   # before anything starts: a Ctrl-C during the start is a clean stop too
     config = GraphConfig(model_params=args.model, user_params=args.params_file, step_period=args.step_period,
-                         log_level=args.log_level, sim_time=args.sim_time)
+                         log_level=args.log_level, sim_time=args.sim_time, robot=args.robot)
     config.check()
     model = model_for(args.model)
     checkpoint = ensure_checkpoint(args.checkpoint or model.checkpoint, model.dataset)
@@ -99,8 +100,9 @@ def _main(argv=None) -> int:
                 print(f'run_graph: the graph did not come up; see {log_dir}', file=sys.stderr)
                 return 1
         else:
-            say(f'run_graph: graph is up (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}); try: '
-                'scripts/place.sh KNIFE; scripts/say.sh "USE KNIFE"')
+            try_this = ('scripts/place.sh KNIFE; ' if config.robot == 'sim' else 'a tool on the table; ') + \
+                'scripts/say.sh "USE KNIFE"'
+            say(f'run_graph: graph is up (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}); try: {try_this}')
             if os.environ.get('GRAPH_READY_FILE'):
                 Path(os.environ['GRAPH_READY_FILE']).touch()
         while not stop.received:

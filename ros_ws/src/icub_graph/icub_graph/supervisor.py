@@ -17,8 +17,6 @@ import subprocess
 import time
 from pathlib import Path
 
-from icub_ros.graph import NODES
-
 from .launch import GraphConfig, executable
 
 BACKOFF_FIRST_S = 1.0
@@ -82,9 +80,10 @@ class NodeProcess:
 class Supervisor:
     """The nodes of one graph (`nodes`, in start order), each with its command line from `config`."""
 
-    def __init__(self, config: GraphConfig, env: dict, log_dir: Path, nodes=NODES,
+    def __init__(self, config: GraphConfig, env: dict, log_dir: Path, nodes=None,
                  max_restarts: int | None = 5, say=print, cwd: Path | None = None):
-        self.config, self.env, self.nodes = config, dict(env), tuple(nodes)
+        # nodes None: the config's (NODES, or the real robot's adapter in the bridge's place)
+        self.config, self.env, self.nodes = config, dict(env), tuple(config.nodes() if nodes is None else nodes)
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.max_restarts, self.say, self.cwd = max_restarts, say, cwd

@@ -23,6 +23,9 @@ COMMANDED = ARM_JOINTS + NECK_JOINTS
 PUBLISHED = ARM_JOINTS + NECK_JOINTS + TORSO_JOINTS
 MODES = ('POSITION', 'POSITION_DIRECT')
 OK = 'OK'
+# The driver's names under its msgs_name (controlBoard_nws_ros2, yarp-devices-ros2 v2.0.0).
+POSITION_TOPIC, DIRECT_TOPIC, VELOCITY_TOPIC = 'position', 'position_direct', 'velocity'
+SERVICES = ('get_joints_names', 'get_modes', 'set_modes', 'get_position', 'get_velocity', 'get_available_modes')
 PLACEMENT_REFUSAL = ('this graph drives a real iCub: the table is set by hand, sim/object moves nothing '
                      '(docs/real_icub.md)')
 

@@ -23,8 +23,18 @@ from icub_ros.params import declare
 from icub_sim.joint_commands import RobotCommandError, urdf_limits
 from icub_sim.robot import DEFAULT_MODEL
 
-from .adapter import (COMMANDED, PLACEMENT_REFUSAL, AdapterConfig, AdapterError, Commands, check_driver_joints,
-                      check_modes, check_reply)
+from .adapter import (
+    COMMANDED,
+    DIRECT_TOPIC,
+    PLACEMENT_REFUSAL,
+    POSITION_TOPIC,
+    AdapterConfig,
+    AdapterError,
+    Commands,
+    check_driver_joints,
+    check_modes,
+    check_reply,
+)
 
 REFUSAL_PERIOD_S = 5.0
 
@@ -64,8 +74,8 @@ class ICubRealAdapter(Node):
         self.image_pub = self.create_publisher(Image, 'icub/camera/image_raw', qos.SENSOR_PUBLISHER)
         self.info_pub = self.create_publisher(CameraInfo, 'icub/camera/camera_info', qos.SENSOR_PUBLISHER)
         self.image_ref_pub = self.create_publisher(TimeReference, 'icub/camera/time_reference', qos.SENSOR_PUBLISHER)
-        self.position_pub = self.create_publisher(Position, f'{prefix}/position', qos.COMMAND)
-        self.direct_pub = self.create_publisher(PositionDirect, f'{prefix}/position_direct', qos.COMMAND)
+        self.position_pub = self.create_publisher(Position, f'{prefix}/{POSITION_TOPIC}', qos.COMMAND)
+        self.direct_pub = self.create_publisher(PositionDirect, f'{prefix}/{DIRECT_TOPIC}', qos.COMMAND)
         self.create_subscription(JointState, states, self._on_driver_state, qos.SENSOR_SUBSCRIBER)
         self.create_subscription(Image, image, self._on_driver_image, qos.SENSOR_SUBSCRIBER)
         self.create_subscription(CameraInfo, info, self._on_driver_info, qos.SENSOR_SUBSCRIBER)
