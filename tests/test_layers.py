@@ -20,7 +20,8 @@ from pathlib import Path
 import pytest
 from rosgraph import ROOT
 
-NODE_PACKAGES = {'icub_bridge', 'object_detector', 'head_tracker', 'grounding_net', 'icub_viewer', 'icub_recorder'}
+NODE_PACKAGES = {'icub_bridge', 'object_detector', 'head_tracker', 'grounding_net', 'icub_viewer', 'icub_recorder',
+                 'icub_real_adapter'}
 SHARED_ROS = {'icub_ros'}
 PURE_PACKAGES = {'perception_geometry', 'grounding_lab'}   # and every package under sim/
 # Each node package's pure core (docs/map.md): its rules without ROS.
@@ -29,6 +30,7 @@ CORE_MODULES = {
     'object_detector': {'detector', 'segmentation', 'descriptors', 'shape_model', 'colours'},
     'head_tracker': {'control', 'gaze'},
     'grounding_net': {'runner', 'live', 'verbal_command'},
+    'icub_real_adapter': {'adapter'},
 }
 ROS_TOP_LEVEL = {'rclpy', 'rcl', 'rosidl_runtime_py', 'rosidl_parser', 'rosbag2_py', 'launch', 'launch_ros'}
 
