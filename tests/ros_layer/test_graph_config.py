@@ -13,6 +13,7 @@ from icub_ros.graph import ALL_NODES, NODES, load_params, params_file
 pytestmark = pytest.mark.graph  # builds each node in this process (PyBullet, the model)
 
 VIEWER = 'icub_viewer'          # not one of the graph's NODES: demo.sh --view starts it beside them
+ADAPTER = 'icub_real_adapter'   # the bridge's stand-in on a real robot (config/real_icub.yaml)
 MODEL_FILES = sorted((ROOT / 'config').glob('*.yaml'))
 PARAMS_FILES = [None] + [f for f in MODEL_FILES if f.name != 'graph.yaml']  # None: config/graph.yaml
 
@@ -26,6 +27,15 @@ def node_class(name):
             def declare_parameter(self, parameter, value=None, *args, **kwargs):
                 return super().declare_parameter(parameter, 0 if parameter == 'port' else value, *args, **kwargs)
         return FreePortViewer
+    if name == ADAPTER:
+        from icub_real_adapter.adapter import PUBLISHED
+        from icub_real_adapter.node import ICubRealAdapter
+
+        class DriverlessAdapter(ICubRealAdapter):
+            """The adapter's parameters as it declares them, its start-up with the driver left out."""
+            def _start_driver(self, prefix, mode):
+                return list(PUBLISHED)
+        return DriverlessAdapter
     if name == 'icub_bridge':
         from icub_bridge.node import ICubBridge
         return ICubBridge
@@ -43,7 +53,7 @@ def node_class(name):
 def declared(ros_context):
     """{node: {parameter: (type, descriptor)}} as each node declares them at start."""
     out = {}
-    for name in NODES + (VIEWER,):
+    for name in NODES + (VIEWER, ADAPTER):
         node = node_class(name)()
         try:
             out[name] = {p: (node.get_parameter(p).type_, node.describe_parameter(p))
