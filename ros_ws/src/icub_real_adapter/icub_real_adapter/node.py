@@ -65,7 +65,7 @@ class ICubRealAdapter(Node):
             offered = self._start_driver(prefix, config.mode)
             self.commands = Commands(config, limits, offered)
         except (AdapterError, KeyError, FileNotFoundError) as err:
-            raise StartupError(str(err).strip("'")) from err
+            raise StartupError(err.args[0] if isinstance(err, KeyError) else str(err)) from err
         self._refused_at: dict = {}
 
         self.joint_pub = self.create_publisher(JointState, 'icub/joint_states', qos.JOINT_STATE_PUBLISHER)
