@@ -13,14 +13,17 @@
 #   scripts/reproduce.sh --data FILE     # train on another data set (results/ is made only from the
 #                                        # canonical one, data/canonical.sha256, unless --data says so)
 #   scripts/reproduce.sh --fast          # the native fused build (faster; its figures differ by CPU)
+#   scripts/reproduce.sh --address auto  # run the parts on a running Ray cluster (docs/sweeps.md)
+#   scripts/reproduce.sh --workers N     # the local Ray's workers (default: one per core)
 set -euo pipefail
 
-usage() { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; }
 quick=0
 verify=0
 out=""
 data=""
 fast=0
+ray_args=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -30,7 +33,10 @@ while [[ $# -gt 0 ]]; do
     --out|--data)
       [[ $# -ge 2 ]] || { echo "reproduce.sh: $1 needs a value" >&2; exit 2; }
       [[ "$1" == --out ]] && out="$2" || data="$2"; shift ;;
-    *) echo "reproduce.sh: unknown argument $1 (use --quick, --verify, --out DIR, --data FILE, --fast, --help)" >&2; exit 2 ;;
+    --address|--workers)
+      [[ $# -ge 2 ]] || { echo "reproduce.sh: $1 needs a value" >&2; exit 2; }
+      ray_args+=("$1" "$2"); shift ;;
+    *) echo "reproduce.sh: unknown argument $1 (use --quick, --verify, --out DIR, --data FILE, --fast, --address ADDR, --workers N, --help)" >&2; exit 2 ;;
   esac
   shift
 done
@@ -71,24 +77,11 @@ fi
 evidence_args+=(--data "$data")
 
 mkdir -p "$out"
-echo "== training and measuring every condition (grounding_lab.evidence) into $out, one process per part, nice 10"
+echo "== training and measuring every condition (grounding_lab.evidence) into $out: Ray tasks, nice 10"
 echo "   $(python -m grounding_lab.provenance show "$data" | python -c 'import json,sys; from grounding_lab.provenance import label; print(label(json.load(sys.stdin)))')"
-# The parts are independent: one process each, so every core works; nice 10 keeps interactive
-# work responsive. The perturbations train every preset again (native build, jittered joints).
-pids=()
-start_part() {
-  local tag="$1"; shift
-  nice -n 10 python -m grounding_lab.evidence --out "$out" "$@" "${evidence_args[@]}" 2>&1 | sed -u "s/^/[$tag] /" &
-  pids+=($!)
-}
-for part in default_paired default_split paper grid; do start_part "$part" --part "$part"; done
-for part in default_paired default_split paper; do
-  for kind in native jitter; do start_part "$part.$kind" --part "$part" --perturb "$kind"; done
-done
-failed=0
-for pid in "${pids[@]}"; do wait "$pid" || failed=1; done
-[[ "$failed" == 0 ]] || { echo "reproduce.sh: a part failed (its lines above say why)" >&2; exit 1; }
-python -m grounding_lab.evidence --out "$out" --part merge "${evidence_args[@]}"
+# Each part (a preset, a preset under a perturbation, the grid) is one Ray task (grounding_lab.sweep):
+# one worker per core, or a cluster's with --address; parts finished before are skipped.
+nice -n 10 python -m grounding_lab.evidence --out "$out" --part all "${evidence_args[@]}" "${ray_args[@]}"
 default_run="$(python -m grounding_lab.evidence --out "$out" --part default-run)"
 for preset in default paper; do
   run="$out/runs/$preset"

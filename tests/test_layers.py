@@ -208,6 +208,26 @@ def test_the_tree_keeps_the_layer_rule():
     assert not problems, '\n'.join(problems)
 
 
+
+# Ray (the sweep runner's engine) stays out of everything but the runner: the live graph never loads
+# it, and grounding_lab imports without it (the runner imports it inside its functions).
+RAY_USERS = {'grounding_lab.sweep', 'grounding_lab.sweep_task'}
+
+
+def test_only_the_sweep_runner_imports_ray():
+    users = {imp.source for pkg in PACKAGES.values() for imp in imports_of(pkg) if imp.target.split('.')[0] == 'ray'}
+    assert users <= RAY_USERS, f'{sorted(users - RAY_USERS)} import ray: only the sweep runner may'
+
+
+@pytest.mark.parametrize('module', sorted(RAY_USERS))
+def test_the_sweep_runner_imports_ray_lazily(module):
+    package, leaf = module.split('.')
+    tree = ast.parse((PACKAGES[package].path / f'{leaf}.py').read_text())
+    top_level = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+    names = [a.name for n in top_level if isinstance(n, ast.Import) for a in n.names]
+    names += [n.module for n in top_level if isinstance(n, ast.ImportFrom) and n.module]
+    assert not [n for n in names if n.split('.')[0] == 'ray'], f'{module} imports ray when it loads'
+
 # --- the checker itself, on small trees it must judge --------------------------------------
 
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import claims, evaluate, fused, measures, nulls, provenance, stats
+from . import claims, evaluate, fused, measures, nulls, provenance, stats, sweep
 from .config import get_preset
 from .data import Layout, load_dataset
 from .evaluate import Run
@@ -245,7 +245,11 @@ def main(argv=None):
     p.add_argument("--part", choices=("all",) + parts + ("merge", "default-run"), default="all",
                    help="one of the independent parts (" + ", ".join(parts) + ": separate processes can share "
                         "the cores), merge: join the parts into evidence.json, default-run: print the default "
-                        "preset's run folder")
+                        "preset's run folder; all: every part and perturbation as Ray tasks (grounding_lab.sweep), "
+                        "then merge")
+    p.add_argument("--only", help="with --part all: only these tasks (comma-separated: " + ", ".join(
+        parts + tuple(f"{x}.{k}" for x in PRESET_RUNS for k in PERTURBATIONS)) + "), then no merge")
+    sweep.add_ray_options(p)
     a = p.parse_args(argv)
     out = Path(a.out)
     runs = out / "runs"
@@ -256,7 +260,21 @@ def main(argv=None):
     if a.part == "default-run":
         print(runs / default_run_name())
         return 0
-    todo = parts if a.part == "all" else (a.part,) if a.part in parts else ()
+    if a.part == "all":
+        # every part in a worker process of its own, like the separate processes they once were
+        try:
+            tasks = sweep.evidence_tasks(a.quick, data_path, a.only)
+        except ValueError as e:
+            p.error(str(e))
+        if not Path(data_path).is_file():
+            p.exit(2, f"{p.prog}: data set {data_path} does not exist\n")
+        try:
+            sweep.run(tasks, out, a.address, a.workers, log)
+        except sweep.SweepStopped:
+            return 130
+        if a.only:
+            return 0
+    todo = (a.part,) if a.part in parts else ()
     if todo:
         dataset = load_dataset(data_path)
     if a.perturb:

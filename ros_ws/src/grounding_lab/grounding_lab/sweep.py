@@ -1,0 +1,254 @@
+"""Experiments as tasks on Ray: one runner for every sweep, on a laptop or a lab cluster.
+
+    python -m grounding_lab.sweep evidence --out runs/quick --quick [--address ADDR|auto] [--workers N]
+    python -m grounding_lab.sweep train --out runs/sweep_smoke --seed-groups 4 --seeds 2 --max-epochs 40
+
+A task is one training-and-evaluation unit over its seeds (a preset, a perturbation, a model on a
+lexicon): one module's main(argv), writing under its own output folder (sweep_task.py). The fused
+engine still trains all of a task's seeds in one call. Each task runs in a fresh worker process
+(max_calls=1), as the parts once ran in processes of their own: no state of one task (the build
+variable, a cached generator) reaches another, so no result depends on which worker ran what.
+
+By default the runner starts a local Ray with one worker per core; --address joins a running
+cluster. Finished tasks are kept in OUT/runs/tasks (task_cache.py): a sweep started again skips
+them. A task whose worker or node dies is retried elsewhere (RETRIES). Ctrl-C cancels what runs,
+says what is finished, and shuts down the local Ray it started.
+"""
+import argparse
+import os
+import signal
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import sweep_task, task_cache
+
+RETRIES = 3                  # a task whose worker or node died runs again, up to this many times
+TASK_FOLDER = "runs/tasks"   # under OUT: the cache of finished tasks (runs/ is never committed)
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str                # unique in its sweep: the progress lines, the cache entry's folder
+    module: str              # its main(argv) does the work
+    argv: tuple              # sweep_task.OUT stands for the task's output folder
+    inputs: tuple = field(default=())   # files it reads (relative to the working directory): in the key
+
+
+@dataclass
+class SweepRun:
+    records: list            # per task, in task order: where it ran, its seconds (task_cache's task.json)
+    timing: dict             # ray_start_s, tasks_s (submission to the last result): this run's, 0 when all skipped
+
+
+class SweepStopped(Exception):
+    pass
+
+
+def _ray():
+    try:
+        import ray
+    except ImportError:
+        raise SystemExit("sweep: Ray is not installed (bash scripts/setup.sh installs it)")
+    return ray
+
+
+def connect(address=None, workers=None, log=print):
+    """A local Ray (workers CPUs, its files in a private temporary folder) or a running cluster.
+    -> (ray, the local instance's temporary folder or None)."""
+    ray = _ray()
+    os.environ.setdefault("RAY_DEDUP_LOGS", "0")
+    opts = dict(include_dashboard=False, log_to_driver=False, configure_logging=False)
+    if address:
+        ray.init(address=address, **opts)
+        return ray, None
+    temp = tempfile.mkdtemp(prefix="grounding-ray-")
+    ray.init(num_cpus=workers or os.cpu_count(), _temp_dir=temp, object_store_memory=256 << 20, **opts)
+    return ray, temp
+
+
+class Progress:
+    """done / running / left with an ETA: tqdm on a terminal, one plain line per change in a log."""
+
+    def __init__(self, total, skipped, slots):
+        from tqdm import tqdm
+        self.total, self.slots, self.t0 = total, slots, time.perf_counter()
+        self.done = self.skipped = skipped
+        self.tty = sys.stderr.isatty()
+        self.bar = tqdm(total=total, initial=skipped, unit="task", file=sys.stderr, disable=not self.tty)
+        self.format_meter = tqdm.format_meter
+
+    def update(self, done_now=0):
+        self.done += done_now
+        left = self.total - self.done
+        running = min(left, self.slots)
+        text = f"done {self.done}/{self.total}, running {running}, left {left - running}"
+        if self.tty:
+            self.bar.update(done_now)
+            self.bar.set_postfix_str(text)
+        else:
+            meter = self.format_meter(self.done - self.skipped, self.total - self.skipped,
+                                      time.perf_counter() - self.t0, unit="task")
+            print(f"sweep: {text} | {meter}", flush=True)
+
+    def close(self):
+        self.bar.close()
+
+
+def run(tasks, out, address=None, workers=None, log=print):
+    """Run every task not in OUT's cache, store each as it finishes, copy every task's files into
+    out. -> SweepRun. Raises SweepStopped on Ctrl-C."""
+    names = [t.name for t in tasks]
+    assert len(set(names)) == len(names), "task names must be unique"
+    out = Path(out)
+    cache = task_cache.TaskCache(out / TASK_FOLDER)
+    cache.folder.mkdir(parents=True, exist_ok=True)
+    cache.clean_partial()
+    code, env = task_cache.code_sha256(), task_cache.numeric_env()
+    expect = {t.name: {"code": code, "env": env, "inputs": {p: task_cache.file_sha256(p) for p in t.inputs}}
+              for t in tasks}
+    keys = {t.name: task_cache.task_key((t.module, *t.argv), expect[t.name]["inputs"], code, env) for t in tasks}
+    todo = [t for t in tasks if not cache.has(t.name, keys[t.name])]
+    log(f"sweep: {len(tasks)} tasks, {len(tasks) - len(todo)} already done (skipped), {len(todo)} to run")
+    timing = {"ray_start_s": 0.0, "tasks_s": 0.0}
+    if todo:
+        timing = _run_on_ray(todo, keys, expect, cache, out, address, workers, len(tasks), log)
+    for t in tasks:
+        cache.materialise(t.name, keys[t.name], out)
+    records = [dict(cache.record(t.name, keys[t.name]), task=t.name, key=keys[t.name]) for t in tasks]
+    summary(records, {t.name for t in todo}, log)
+    return SweepRun(records, timing)
+
+
+def _run_on_ray(todo, keys, expect, cache, out, address, workers, total, log):
+    t0 = time.perf_counter()
+    ray, temp = connect(address, workers, log)
+    timing = {"ray_start_s": time.perf_counter() - t0}
+    stopped = []
+    previous = signal.signal(signal.SIGINT, lambda *_: stopped.append(True))   # checked between waits
+    try:
+        remote = ray.remote(num_cpus=1, max_calls=1, max_retries=RETRIES, retry_exceptions=False)(
+            sweep_task.execute).options(runtime_env={"env_vars": dict(expect[todo[0].name]["env"])})
+        slots = int(ray.cluster_resources().get("CPU", 1))
+        log(f"sweep: Ray with {slots} CPUs on {len(ray.nodes())} node(s)"
+            + (f" at {address}" if address else " (local)"))
+        t0 = time.perf_counter()
+        pending = {remote.remote(t.module, list(t.argv), str(out), os.getcwd(), expect[t.name]): t for t in todo}
+        progress = Progress(total, total - len(todo), slots)
+        progress.update()
+        while pending and not stopped:
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
+            for ref in ready:
+                t = pending.pop(ref)
+                try:
+                    record, files, text = ray.get(ref)
+                except Exception as e:
+                    for r in pending:
+                        ray.cancel(r, force=True)
+                    raise SystemExit(f"sweep: task {t.name} failed: {str(e).strip().splitlines()[-1]}")
+                record.update(module=t.module, argv=list(t.argv))
+                cache.store(t.name, keys[t.name], record, files, text)
+                log(f"sweep: {t.name} done in {record['seconds']:.0f} s on {record['node']} ({record['node_id']})")
+                progress.update(1)
+        progress.close()
+        timing["tasks_s"] = time.perf_counter() - t0
+        if stopped:
+            for r in pending:
+                ray.cancel(r, force=True)
+            log(f"sweep: stopped; {total - len(pending)} of {total} tasks finished and kept in "
+                f"{cache.folder}; run the same command again to resume")
+            raise SweepStopped()
+        return timing
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        ray.shutdown()
+        if temp:
+            import shutil
+            shutil.rmtree(temp, ignore_errors=True)
+
+
+def summary(records, ran, log):
+    """What ran where: per node, its tasks and their seconds (tasks of this run only)."""
+    by_node = {}
+    for r in records:
+        if r["task"] in ran:
+            by_node.setdefault(f"{r['node']} ({r['node_id']})", []).append(r)
+    for node, rs in sorted(by_node.items()):
+        log(f"sweep: {node}: {len(rs)} tasks, {sum(r['seconds'] for r in rs):.0f} s: "
+            + ", ".join(r["task"] for r in rs))
+    log(f"sweep: {len(ran)} ran, {len(records) - len(ran)} skipped (already done)")
+
+
+# --- the sweeps ----------------------------------------------------------------------------------
+def evidence_tasks(quick, data, only=None):
+    """grounding_lab.evidence's parts: each preset, each under each perturbation, the grid."""
+    from .evidence import PERTURBATIONS, PRESET_RUNS
+    size = ["--quick"] if quick else []
+    tasks = [Task(p, "grounding_lab.evidence", ("--out", sweep_task.OUT, "--part", p, "--data", data, *size), (data,))
+             for p in PRESET_RUNS + ("grid",)]
+    tasks += [Task(f"{p}.{k}", "grounding_lab.evidence",
+                   ("--out", sweep_task.OUT, "--part", p, "--perturb", k, "--data", data, *size), (data,))
+              for p in PRESET_RUNS for k in PERTURBATIONS]
+    return select(tasks, only)
+
+
+def train_tasks(groups, seeds, max_epochs, data):
+    """A small sweep for tests and the overhead benchmark: seed groups of grounding_lab.train."""
+    return [Task(f"seed_group_{g}", "grounding_lab.train",
+                 ("--out", f"{sweep_task.OUT}/seed_group_{g}", "--data", data, "--seeds", str(seeds),
+                  "--first-seed", str(g * seeds), "--max-epochs", str(max_epochs), "--quiet"), (data,))
+            for g in range(groups)]
+
+
+def select(tasks, only):
+    if not only:
+        return tasks
+    names = only.split(",")
+    unknown = sorted(set(names) - {t.name for t in tasks})
+    if unknown:
+        raise ValueError(f"no task named {', '.join(unknown)} (tasks: {', '.join(t.name for t in tasks)})")
+    return [t for t in tasks if t.name in names]
+
+
+def add_ray_options(p):
+    p.add_argument("--address", help="join a running Ray cluster (ADDR, or auto); default: a local Ray")
+    p.add_argument("--workers", type=positive, help="the local Ray's workers (default: one per core)")
+
+
+def positive(text):
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"a whole number above 0, not {text!r}")
+    return int(text)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description="Run a sweep's tasks on Ray (local, or a cluster with --address); "
+                                "finished tasks are skipped on a second run.")
+    p.add_argument("sweep", choices=("evidence", "train"))
+    p.add_argument("--out", required=True)
+    p.add_argument("--data", default="data/dataset_v1.json")
+    p.add_argument("--quick", action="store_true", help="evidence: the CI size")
+    p.add_argument("--only", help="evidence: only these tasks (comma-separated names)")
+    p.add_argument("--seed-groups", type=positive, default=4, help="train: tasks")
+    p.add_argument("--seeds", type=positive, default=2, help="train: seeds per task")
+    p.add_argument("--max-epochs", type=positive, default=40, help="train: epochs per stage")
+    add_ray_options(p)
+    a = p.parse_args(argv)
+    if not Path(a.data).is_file():
+        p.exit(2, f"{p.prog}: data set {a.data} does not exist\n")
+    try:
+        tasks = (evidence_tasks(a.quick, a.data, a.only) if a.sweep == "evidence"
+                 else train_tasks(a.seed_groups, a.seeds, a.max_epochs, a.data))
+    except ValueError as e:
+        p.exit(2, f"{p.prog}: {e}\n")
+    try:
+        run(tasks, a.out, a.address, a.workers)
+    except SweepStopped:
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
