@@ -33,7 +33,7 @@ from yarp_control_msgs.srv import (
     SetControlModes,
 )
 
-from icub_bridge.simulation import BridgeConfig, BridgeCore, home_arm_positions
+from icub_bridge.simulation import BridgeConfig, BridgeCore, Pacer, home_arm_positions
 from icub_ros import paths
 from icub_ros.images import camera_info_msg, image_msg
 from icub_ros.node_main import main_for
@@ -42,6 +42,7 @@ from icub_sim.robot import ARM_JOINTS, NECK_JOINTS, TORSO_JOINTS
 # A remapper of head 0-2, right arm 0-6 and torso 0-2: not the bridge's order, on purpose.
 JOINTS = NECK_JOINTS + ARM_JOINTS + TORSO_JOINTS
 SETTABLE = ('IDLE', 'POSITION', 'POSITION_DIRECT', 'VELOCITY')
+TICK_S = 0.01         # s: physics, the joint state when due, the camera
 DEFAULT_SPEED = 0.5   # rad/s: a Position without ref_velocities moves at the speed last set
 ZERO = Time()
 
@@ -113,13 +114,17 @@ class FakeControlBoardNws(Node):
                                     (GetPosition, 'get_position', self._get_position),
                                     (GetVelocity, 'get_velocity', self._get_velocity)):
             self.create_service(kind, f'{prefix}/{name}', handler)
+        # One timer, as in the bridge: under load a second one (the states') starves behind it.
         wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(0.01, self._tick, clock=wall)
-        self.create_timer(param('period', 0.02), self._publish_state, clock=wall)
+        self.state_due = Pacer(param('period', 0.02), TICK_S).due
+        self.create_timer(TICK_S, self._tick, clock=wall)
         self.get_logger().info(f'stand-in driver at {prefix}: {len(JOINTS)} joints, all in POSITION')
 
     def _tick(self):
-        self.core.advance(time.monotonic())
+        now = time.monotonic()
+        self.core.advance(now)
+        if self.state_due(now):
+            self._publish_state()
         frame = self.core.service_camera(time.monotonic(), ZERO)
         if frame is not None:  # the frame grabber never sets the stamp
             self.image_pub.publish(image_msg(frame.rgb, ZERO, 'head_camera_optical'))
@@ -199,7 +204,8 @@ class FakeControlBoardNws(Node):
         return super().destroy_node()
 
 
-main = main_for(FakeControlBoardNws, 'fake_controlboard_nws')
+# The robot's side of the control path: real-time priority where permitted, as the bridge has.
+main = main_for(FakeControlBoardNws, 'fake_controlboard_nws', realtime_path=True)
 
 if __name__ == '__main__':
     main()

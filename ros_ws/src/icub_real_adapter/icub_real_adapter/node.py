@@ -172,4 +172,5 @@ class ICubRealAdapter(Node):
             self.get_logger().error(text if len(text) <= 400 else f'{text[:400]}... ({len(text)} characters)')
 
 
-main = main_for(ICubRealAdapter, 'icub_real_adapter')
+# On the control path, as the bridge is: joint states in, set-points out (icub_ros.realtime).
+main = main_for(ICubRealAdapter, 'icub_real_adapter', realtime_path=True)
