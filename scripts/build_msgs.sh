@@ -38,7 +38,7 @@ log="$BUILD/build.log"
 export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export PATH="$VENV/bin:$PATH"
 export _ROS_WHEELS_BOOTSTRAP_COMPLETE=  # let the venv's Python set its library path itself
-if ! { cmake -S "$SOURCE" -B "$BUILD" -DCMAKE_BUILD_TYPE=MinSizeRel -DBUILD_TESTING=OFF \
+if ! { cmake -S "$SOURCE" -B "$BUILD" -DCMAKE_BUILD_TYPE=None -DBUILD_TESTING=OFF \
          -DCMAKE_PREFIX_PATH="$VENV" -DCMAKE_INSTALL_PREFIX="$VENV" \
          -DPython3_EXECUTABLE="$VENV/bin/python" -DPYTHON_EXECUTABLE="$VENV/bin/python" \
        && cmake --build "$BUILD" -j "$(nproc)" && cmake --install "$BUILD"; } >"$log" 2>&1; then
