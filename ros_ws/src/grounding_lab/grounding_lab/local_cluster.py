@@ -7,6 +7,7 @@ on the machine, other users' too).
 """
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -32,13 +33,13 @@ def alive(pgid):
         return False
 
 
-def stop_group(proc):
-    """SIGTERM, then SIGKILL, to a process group started here; -> whether it is gone."""
+def stop_group(proc, grace_s=2.0):
+    """SIGTERM, then SIGKILL after grace_s, to a process group started here; -> whether it is gone."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
         if not alive(proc.pid):
             break
         os.killpg(proc.pid, sig)
-        for _ in range(50):
+        for _ in range(int(grace_s * 10)):
             if not alive(proc.pid):
                 break
             time.sleep(0.1)
@@ -67,27 +68,31 @@ class LocalCluster:
         self.temp = tempfile.mkdtemp(prefix="gs-", dir="/tmp")     # short: Ray's socket paths have a limit
         self.address = f"127.0.0.1:{free_port()}"
         common = ["--num-cpus", str(cpus), "--block", "--disable-usage-stats"]
-        self.processes, self.node_ids = [], []
-        self.processes.append(self._start([ray, "start", "--head", "--port", self.address.split(":")[1],
-                                           "--temp-dir", self.temp, "--include-dashboard=false", *common]))
-        self.node_ids = self.wait_for_nodes(1)
-        for _ in range(nodes - 1):
-            self.processes.append(self._start([ray, "start", "--address", self.address, *common]))
-            ids = self.wait_for_nodes(len(self.node_ids) + 1)
-            self.node_ids.append(next(i for i in ids if i not in self.node_ids))
+        self.processes = [self._start([ray, "start", "--head", "--port", self.address.split(":")[1],
+                                       "--temp-dir", self.temp, "--include-dashboard=false", *common])]
+        # the other nodes wait for the head's GCS by themselves
+        self.processes += [self._start([ray, "start", "--address", self.address, *common]) for _ in range(nodes - 1)]
+        self.node_ids = self.wait_for_nodes(nodes)
 
     def _start(self, command):
         return subprocess.Popen(command, env=self.env, start_new_session=True, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
 
     def wait_for_nodes(self, n):
-        """The alive nodes' ids once there are n."""
+        """The alive nodes' ids once there are n, the head's first."""
         code = ("import ray, time, json\n"
-                f"ray.init(address={self.address!r}, log_to_driver=False, configure_logging=False)\n"
                 "t = time.time()\n"
+                f"while time.time() - t < {START_TIMEOUT_S}:\n"
+                "    try:\n"
+                f"        ray.init(address={self.address!r}, log_to_driver=False, configure_logging=False)\n"
+                "        break\n"
+                "    except ConnectionError:\n"
+                "        time.sleep(0.5)\n"
                 f"while len([x for x in ray.nodes() if x['Alive']]) < {n} and time.time() - t < {START_TIMEOUT_S}:\n"
                 "    time.sleep(0.3)\n"
-                "print(json.dumps([x['NodeID'][:8] for x in ray.nodes() if x['Alive']]))\n")
+                "nodes = sorted((x for x in ray.nodes() if x['Alive']),\n"
+                "               key=lambda x: 'node:__internal_head__' not in x['Resources'])\n"
+                "print(json.dumps([x['NodeID'][:8] for x in nodes]))\n")
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=self.env,
                            timeout=START_TIMEOUT_S + 60)
         try:
@@ -108,4 +113,7 @@ class LocalCluster:
     def stop(self):
         """-> whether every process of the cluster is gone."""
         gone = [stop_group(p) for p in reversed(self.processes)]
-        return all(gone) and not processes_mentioning(self.temp)
+        left = processes_mentioning(self.temp)
+        if not left:
+            shutil.rmtree(self.temp, ignore_errors=True)
+        return all(gone) and not left
