@@ -23,8 +23,7 @@ want="$(cat "$0" "$SOURCE"/CMakeLists.txt "$SOURCE"/package.xml "$SOURCE"/msg/*.
 stamp="$VENV/.yarp_control_msgs-stamp"
 if [[ " $* " != *" --force "* && -f "$stamp" && "$(cat "$stamp")" == "$want" ]] \
    && "$VENV/bin/python" -c 'import yarp_control_msgs.msg' 2>/dev/null; then
-  echo "build_msgs: yarp_control_msgs is up to date"
-  exit 0
+  exit 0  # up to date, silently: every script's setup passes through here
 fi
 
 echo "build_msgs: building yarp_control_msgs into $VENV (about a minute)"
