@@ -21,10 +21,16 @@ done
 want="$(cat "$0" "$SOURCE"/CMakeLists.txt "$SOURCE"/package.xml "$SOURCE"/msg/*.msg "$SOURCE"/srv/*.srv \
         | sha256sum | cut -d' ' -f1)"
 stamp="$VENV/.yarp_control_msgs-stamp"
-if [[ " $* " != *" --force "* && -f "$stamp" && "$(cat "$stamp")" == "$want" ]] \
-   && "$VENV/bin/python" -c 'import yarp_control_msgs.msg' 2>/dev/null; then
-  exit 0  # up to date, silently: every script's setup passes through here
-fi
+up_to_date() {
+  [[ " $* " != *" --force "* && -f "$stamp" && "$(cat "$stamp")" == "$want" ]] \
+    && "$VENV/bin/python" -c 'import yarp_control_msgs.msg' 2>/dev/null
+}
+up_to_date "$@" && exit 0  # silently: every script's setup passes through here
+# Scripts started together (the CLI tests start many) each run setup: one builds, the others
+# wait for it and find the package up to date.
+exec 9>"$VENV/.yarp_control_msgs.lock"
+flock 9
+up_to_date "$@" && exit 0
 
 echo "build_msgs: building yarp_control_msgs into $VENV (about a minute)"
 start=$SECONDS
