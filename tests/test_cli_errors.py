@@ -9,6 +9,7 @@ error line; they are not counted.)
 from __future__ import annotations
 
 import ast
+import json
 import os
 import re
 import subprocess
@@ -60,13 +61,29 @@ def run(command: list[str]) -> subprocess.CompletedProcess:
     return subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT_S, cwd=ROOT)
 
 
+def run_preloaded(commands: list[tuple[str, ...]]) -> list[subprocess.CompletedProcess]:
+    """`python ...` commands, each in a child of one Python that imported torch, scipy and the
+    rest once (tests/preloaded_python.py): the project's code runs afresh in each, the
+    libraries' import seconds are paid once."""
+    server = subprocess.run([PY, str(ROOT / 'tests' / 'preloaded_python.py')], cwd=ROOT, capture_output=True,
+                            text=True, input=json.dumps([{'argv': list(c[1:])} for c in commands]),
+                            timeout=TIMEOUT_S + 30 * len(commands),
+                            env={**os.environ, 'PRELOADED_TIMEOUT_S': str(TIMEOUT_S)})
+    assert server.returncode == 0, server.stderr[-3000:]
+    return [subprocess.CompletedProcess(list(c), r['returncode'], r['stdout'], r['stderr'])
+            for c, r in zip(commands, json.loads(server.stdout))]
+
+
 class Runs:
     """Every command of this file started at once, a few at a time (each waits on its imports),
     and looked up by its test."""
 
     def __init__(self, commands: list[tuple[str, ...]]):
+        python = [c for c in commands if c[0] == PY]
+        self.results = dict(zip(python, run_preloaded(python)))
+        others = [c for c in commands if c[0] != PY]
         with ThreadPoolExecutor(max_workers=max(2, (os.cpu_count() or 2))) as pool:
-            self.results = dict(zip(commands, pool.map(lambda c: run(list(c)), commands)))
+            self.results.update(zip(others, pool.map(lambda c: run(list(c)), others)))
 
     def __getitem__(self, command: list[str]) -> subprocess.CompletedProcess:
         return self.results.get(tuple(command)) or run(command)
