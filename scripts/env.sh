@@ -1,11 +1,15 @@
 # Sourced by every script: the project's venv and a ROS 2 graph that stays on this machine
 # unless the user chose otherwise.
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-# (run_graph.sh --robot real sets ICUB_DISCOVERY_FROM_USER: the robot is another host, so the
-# range is whatever the user set, or ROS 2's own default.)
-if [[ -z "${ICUB_DISCOVERY_FROM_USER:-}" ]]; then
-  export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-fi
+# A real robot (run_graph.sh --robot real) is another host: the range is then the user's, or
+# ROS 2's own default. (A sourced file sees its caller's arguments.)
+_real='' _previous=''
+for _arg in "$@"; do
+  [[ "$_arg" == --robot=real || ( "$_previous" == --robot && "$_arg" == real ) ]] && _real=1
+  _previous="$_arg"
+done
+[[ -n "$_real" ]] || export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+unset _real _previous
 export PATH="$ROOT/.venv/bin:$PATH"
 # Under LOCALHOST, Fast DDS's shared memory with room for camera frames (docs/architecture.md,
 # "Shared memory: a segment with room"); a profile the user named is kept. The nodes choose it

@@ -29,12 +29,7 @@ set -euo pipefail
 for arg in "$@"; do  # --help before any setup or start
   if [[ "$arg" == -h || "$arg" == --help ]]; then sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0; fi
 done
-previous=''
-for arg in "$@"; do  # a real robot is on the lab's network: env.sh then leaves discovery to the user
-  [[ "$arg" == --robot=real || ( "$previous" == --robot && "$arg" == real ) ]] && export ICUB_DISCOVERY_FROM_USER=1
-  previous="$arg"
-done
-source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+source "$(dirname "${BASH_SOURCE[0]}")/env.sh"  # sees --robot real: discovery is then the user's
 cd "$ROOT"
 args=()
 setup=1

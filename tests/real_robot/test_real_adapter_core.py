@@ -139,3 +139,21 @@ def test_robot_real_puts_the_adapter_in_the_bridges_place_with_its_file():
         GraphConfig(robot='icub').check()
     with pytest.raises(UsageError, match='a real robot has none'):
         GraphConfig(robot='real', sim_time=True).check()
+
+
+@pytest.mark.parametrize('args, expected', [('', 'LOCALHOST'), ('--robot real', 'unset'), ('--robot=real', 'unset'),
+                                            ('--robot sim', 'LOCALHOST')])
+def test_run_graph_leaves_discovery_to_the_user_for_a_real_robot(args, expected):
+    """What scripts/run_graph.sh's environment (scripts/env.sh, which sees its arguments) sets."""
+    import os
+    import subprocess
+
+    from rosgraph import ROOT
+    env = {k: v for k, v in os.environ.items() if k not in ('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                                             'FASTRTPS_DEFAULT_PROFILES_FILE')}
+    script = f'source scripts/env.sh {args}; echo "${{ROS_AUTOMATIC_DISCOVERY_RANGE-unset}}"'
+    result = subprocess.run(['bash', '-c', script], cwd=ROOT, env=env, capture_output=True, text=True, timeout=30)
+    assert result.stdout.strip() == expected, result
+    chosen = subprocess.run(['bash', '-c', script], cwd=ROOT, env=dict(env, ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET'),
+                            capture_output=True, text=True, timeout=30)
+    assert chosen.stdout.strip() == 'SUBNET'   # a user's choice stands either way
