@@ -1,6 +1,7 @@
 """Experiments as tasks on Ray: one runner for every sweep, on a laptop or a lab cluster.
 
     python -m grounding_lab.sweep evidence --out runs/quick --quick [--address ADDR|auto] [--workers N]
+    python -m grounding_lab.sweep generalise --out runs/generalise_quick --quick [--growth-sizes 12,24]
     python -m grounding_lab.sweep train --out runs/sweep_smoke --seed-groups 4 --seeds 2 --max-epochs 40
 
 A task is one training-and-evaluation unit over its seeds (a preset, a perturbation, a model on a
@@ -35,6 +36,8 @@ class Task:
     module: str              # its main(argv) does the work
     argv: tuple              # sweep_task.OUT stands for the task's output folder
     inputs: tuple = field(default=())   # files it reads (relative to the working directory): in the key
+    after: tuple = field(default=())    # names of earlier tasks whose files it reads
+    given: tuple = field(default=())    # those files or folders (relative to OUT), handed to it
 
 
 @dataclass
@@ -55,11 +58,10 @@ def _ray():
     return ray
 
 
-def connect(address=None, workers=None, log=print):
+def connect(address=None, workers=None):
     """A local Ray (workers CPUs, its files in a private temporary folder) or a running cluster.
     -> (ray, the local instance's temporary folder or None)."""
     ray = _ray()
-    os.environ.setdefault("RAY_DEDUP_LOGS", "0")
     opts = dict(include_dashboard=False, log_to_driver=False, configure_logging=False)
     if address:
         ray.init(address=address, **opts)
@@ -72,9 +74,9 @@ def connect(address=None, workers=None, log=print):
 class Progress:
     """done / running / left with an ETA: tqdm on a terminal, one plain line per change in a log."""
 
-    def __init__(self, total, skipped, slots):
+    def __init__(self, total, skipped, slots, log):
         from tqdm import tqdm
-        self.total, self.slots, self.t0 = total, slots, time.perf_counter()
+        self.total, self.slots, self.t0, self.log = total, slots, time.perf_counter(), log
         self.done = self.skipped = skipped
         self.tty = sys.stderr.isatty()
         self.bar = tqdm(total=total, initial=skipped, unit="task", file=sys.stderr, disable=not self.tty)
@@ -91,15 +93,15 @@ class Progress:
         else:
             meter = self.format_meter(self.done - self.skipped, self.total - self.skipped,
                                       time.perf_counter() - self.t0, unit="task")
-            print(f"sweep: {text} | {meter}", flush=True)
+            self.log(f"sweep: {text} | {meter}")
 
     def close(self):
         self.bar.close()
 
 
 def run(tasks, out, address=None, workers=None, log=print):
-    """Run every task not in OUT's cache, store each as it finishes, copy every task's files into
-    out. -> SweepRun. Raises SweepStopped on Ctrl-C."""
+    """Run every task not in OUT's cache, each once the tasks it comes after are done; store each
+    as it finishes and copy its files into out. -> SweepRun. Raises SweepStopped on Ctrl-C."""
     names = [t.name for t in tasks]
     assert len(set(names)) == len(names), "task names must be unique"
     out = Path(out)
@@ -109,22 +111,37 @@ def run(tasks, out, address=None, workers=None, log=print):
     code, env = task_cache.code_sha256(), task_cache.numeric_env()
     expect = {t.name: {"code": code, "env": env, "inputs": {p: task_cache.file_sha256(p) for p in t.inputs}}
               for t in tasks}
-    keys = {t.name: task_cache.task_key((t.module, *t.argv), expect[t.name]["inputs"], code, env) for t in tasks}
+    keys = {}
+    for t in tasks:     # a task's key holds those of the tasks it comes after: their files are its inputs
+        assert all(a in keys for a in t.after), f"{t.name} comes after a task that is not before it"
+        keys[t.name] = task_cache.task_key((t.module, *t.argv, *(f"after {keys[a]}" for a in t.after)),
+                                           expect[t.name]["inputs"], code, env)
     todo = [t for t in tasks if not cache.has(t.name, keys[t.name])]
+    for t in tasks:
+        if t not in todo:
+            cache.materialise(t.name, keys[t.name], out)
     log(f"sweep: {len(tasks)} tasks, {len(tasks) - len(todo)} already done (skipped), {len(todo)} to run")
     timing = {"ray_start_s": 0.0, "tasks_s": 0.0}
     if todo:
         timing = _run_on_ray(todo, keys, expect, cache, out, address, workers, len(tasks), log)
-    for t in tasks:
-        cache.materialise(t.name, keys[t.name], out)
     records = [dict(cache.record(t.name, keys[t.name]), task=t.name, key=keys[t.name]) for t in tasks]
     summary(records, {t.name for t in todo}, log)
     return SweepRun(records, timing)
 
 
+def given_files(task, out):
+    """The files under the task's `given` paths (relative to out), as bytes."""
+    found = {}
+    for rel in task.given:
+        path = Path(out) / rel
+        for f in [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file()):
+            found[str(f.relative_to(out))] = f.read_bytes()
+    return found
+
+
 def _run_on_ray(todo, keys, expect, cache, out, address, workers, total, log):
     t0 = time.perf_counter()
-    ray, temp = connect(address, workers, log)
+    ray, temp = connect(address, workers)
     timing = {"ray_start_s": time.perf_counter() - t0}
     stopped = []
     previous = signal.signal(signal.SIGINT, lambda *_: stopped.append(True))   # checked between waits
@@ -135,10 +152,14 @@ def _run_on_ray(todo, keys, expect, cache, out, address, workers, total, log):
         log(f"sweep: Ray with {slots} CPUs on {len(ray.nodes())} node(s)"
             + (f" at {address}" if address else " (local)"))
         t0 = time.perf_counter()
-        pending = {remote.remote(t.module, list(t.argv), str(out), os.getcwd(), expect[t.name]): t for t in todo}
-        progress = Progress(total, total - len(todo), slots)
+        waiting, pending, done = list(todo), {}, {t.name for t in todo} ^ set(keys)
+        progress = Progress(total, total - len(todo), slots, log)
         progress.update()
-        while pending and not stopped:
+        while (waiting or pending) and not stopped:
+            for t in [t for t in waiting if set(t.after) <= done]:     # in task order: the order is fixed
+                waiting.remove(t)
+                pending[remote.remote(t.module, list(t.argv), str(out), os.getcwd(), expect[t.name],
+                                      given_files(t, out))] = t
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
             for ref in ready:
                 t = pending.pop(ref)
@@ -150,6 +171,8 @@ def _run_on_ray(todo, keys, expect, cache, out, address, workers, total, log):
                     raise SystemExit(f"sweep: task {t.name} failed: {str(e).strip().splitlines()[-1]}")
                 record.update(module=t.module, argv=list(t.argv))
                 cache.store(t.name, keys[t.name], record, files, text)
+                cache.materialise(t.name, keys[t.name], out)
+                done.add(t.name)
                 log(f"sweep: {t.name} done in {record['seconds']:.0f} s on {record['node']} ({record['node_id']})")
                 progress.update(1)
         progress.close()
@@ -157,7 +180,7 @@ def _run_on_ray(todo, keys, expect, cache, out, address, workers, total, log):
         if stopped:
             for r in pending:
                 ray.cancel(r, force=True)
-            log(f"sweep: stopped; {total - len(pending)} of {total} tasks finished and kept in "
+            log(f"sweep: stopped; {len(done)} of {total} tasks finished and kept in "
                 f"{cache.folder}; run the same command again to resume")
             raise SweepStopped()
         return timing
@@ -194,6 +217,32 @@ def evidence_tasks(quick, data, only=None):
     return select(tasks, only)
 
 
+GENERALISE_DATA = {"paper": "data/dataset_v1.json", "many_to_many": "data/dataset_many_to_many.json"}
+
+
+def generalise_tasks(quick, fold_cap, m2m_cap, growth_sizes):
+    """scripts/generalise.sh beyond the model families: per lexicon the full run with leave-one-out,
+    then the other splits from that saved run; stage IV against the paper lexicon's full run;
+    cost against lexicon size. fold_cap, m2m_cap: epoch caps (0 or None: the preset's)."""
+    size = ["--quick"] if quick else []
+    folds = ["--max-epochs", str(fold_cap)] if fold_cap and not quick else []
+    full = {"paper": [], "many_to_many": ["--full-max-epochs", str(m2m_cap)] if m2m_cap and not quick else []}
+    tasks = []
+    for lex, data in GENERALISE_DATA.items():
+        common = ("--data", data, "--out", f"{sweep_task.OUT}/{lex}", *size, *folds, *full[lex])
+        tasks.append(Task(f"{lex}.loo", "grounding_lab.generalisation", (*common, "--splits", "loo"), (data,)))
+        tasks.append(Task(f"{lex}.pairs", "grounding_lab.generalisation",
+                          (*common, "--reuse", "--splits", "tool_pairs,basic_pairs"), (data,),
+                          after=(f"{lex}.loo",), given=(f"{lex}/runs/full",)))
+    tasks.append(Task("stage4", "grounding_lab.stage4", ("--data", GENERALISE_DATA["paper"], "--out",
+                                                         f"{sweep_task.OUT}/stage4", *size, "--scratch",
+                                                         f"{sweep_task.OUT}/paper/runs/full/checkpoint.pt"),
+                      (GENERALISE_DATA["paper"],), after=("paper.loo",), given=("paper/runs/full",)))
+    tasks.append(Task("growth", "grounding_lab.growth", ("--out", f"{sweep_task.OUT}/growth", "--sizes", growth_sizes,
+                                                         *size), ("data/lexicon.json",)))
+    return tasks
+
+
 def train_tasks(groups, seeds, max_epochs, data):
     """A small sweep for tests and the overhead benchmark: seed groups of grounding_lab.train."""
     return [Task(f"seed_group_{g}", "grounding_lab.train",
@@ -217,6 +266,19 @@ def add_ray_options(p):
     p.add_argument("--workers", type=positive, help="the local Ray's workers (default: one per core)")
 
 
+def without_ray_options(argv):
+    """A command line less --address and --workers, as a result records it: they decide no figure."""
+    kept, skip = [], False
+    for word in argv:
+        if skip:
+            skip = False
+        elif word in ("--address", "--workers"):
+            skip = True
+        elif not word.startswith(("--address=", "--workers=")):
+            kept.append(word)
+    return kept
+
+
 def positive(text):
     if not text.isdigit() or int(text) < 1:
         raise argparse.ArgumentTypeError(f"a whole number above 0, not {text!r}")
@@ -226,11 +288,15 @@ def positive(text):
 def main(argv=None):
     p = argparse.ArgumentParser(description="Run a sweep's tasks on Ray (local, or a cluster with --address); "
                                 "finished tasks are skipped on a second run.")
-    p.add_argument("sweep", choices=("evidence", "train"))
+    p.add_argument("sweep", choices=("evidence", "generalise", "train"))
     p.add_argument("--out", required=True)
     p.add_argument("--data", default="data/dataset_v1.json")
     p.add_argument("--quick", action="store_true", help="evidence: the CI size")
-    p.add_argument("--only", help="evidence: only these tasks (comma-separated names)")
+    p.add_argument("--only", help="evidence, generalise: only these tasks (comma-separated names)")
+    p.add_argument("--fold-epochs", type=int, default=600, help="generalise: the held-out folds' cap (0: the preset's)")
+    p.add_argument("--m2m-full-epochs", type=int, default=1500,
+                   help="generalise: the many-to-many full run's cap (0: the preset's)")
+    p.add_argument("--growth-sizes", default="12,24,48", help="generalise: the lexicon sizes of the growth runs")
     p.add_argument("--seed-groups", type=positive, default=4, help="train: tasks")
     p.add_argument("--seeds", type=positive, default=2, help="train: seeds per task")
     p.add_argument("--max-epochs", type=positive, default=40, help="train: epochs per stage")
@@ -239,10 +305,14 @@ def main(argv=None):
     if not Path(a.data).is_file():
         p.exit(2, f"{p.prog}: data set {a.data} does not exist\n")
     try:
-        tasks = (evidence_tasks(a.quick, a.data, a.only) if a.sweep == "evidence"
-                 else train_tasks(a.seed_groups, a.seeds, a.max_epochs, a.data))
+        tasks = (evidence_tasks(a.quick, a.data, a.only) if a.sweep == "evidence" else
+                 select(generalise_tasks(a.quick, a.fold_epochs, a.m2m_full_epochs, a.growth_sizes), a.only)
+                 if a.sweep == "generalise" else train_tasks(a.seed_groups, a.seeds, a.max_epochs, a.data))
     except ValueError as e:
         p.exit(2, f"{p.prog}: {e}\n")
+    missing = sorted({f for t in tasks for f in t.inputs if not Path(f).is_file()})
+    if missing:
+        p.exit(2, f"{p.prog}: {', '.join(missing)} does not exist\n")
     try:
         run(tasks, a.out, a.address, a.workers)
     except SweepStopped:

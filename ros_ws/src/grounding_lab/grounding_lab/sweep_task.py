@@ -47,9 +47,10 @@ def scratch_like(root, out_rel):
     return scratch
 
 
-def execute(module, argv, out, root, expect):
-    """Run module.main(argv) with OUT replaced by the task's output folder; -> the record, the
-    files written there ({relative path: bytes}) and the task's printed log."""
+def execute(module, argv, out, root, expect, given=None):
+    """Run module.main(argv) with OUT replaced by the task's output folder, holding `given` (files of
+    the tasks it comes after, {relative path: bytes}); -> the record, the files written there
+    ({relative path: bytes}) and the task's printed log."""
     t0 = time.perf_counter()
     if not Path(root).is_dir():
         raise NodeMismatch(f"{platform.node()}: no checkout at {root} (every node runs the same checkout, same path)")
@@ -61,6 +62,9 @@ def execute(module, argv, out, root, expect):
                                "setup, or the code was edited since the sweep began)")
     out_rel = output_folder(out)
     scratch = scratch_like(root, out_rel)
+    for rel, data in (given or {}).items():
+        (scratch / out_rel / rel).parent.mkdir(parents=True, exist_ok=True)
+        (scratch / out_rel / rel).write_bytes(data)
     log = io.StringIO()
     cwd = os.getcwd()
     try:
