@@ -162,3 +162,42 @@ def test_killing_the_driver_mid_command_ends_the_command_aborted_with_the_reason
     assert final and final[0]['state'] == 'aborted', mine()
     assert 'no joint states' in final[0]['reason'], final
     assert real.graph.alive(), 'the adapter and the graph outlive their driver'
+
+
+@pytest.mark.parametrize('offered, modes_reply, says', [
+    ([n for n in COMMANDED if n not in ('r_elbow', 'neck_yaw')], 'OK', 'no joint(s) r_elbow, neck_yaw'),
+    (list(COMMANDED), 'INVALID', "set_modes POSITION answered 'INVALID'"),
+])
+def test_a_driver_the_adapter_cannot_use_stops_it_with_one_line(ros_env, ros_context, tmp_path, offered,
+                                                                modes_reply, says):
+    """A bare driver of services only (no stand-in robot): what the adapter's start-up reads."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from yarp_control_msgs.srv import GetJointsNames, SetControlModes
+
+    def names(request, response):
+        response.names, response.response = offered, 'OK'
+        return response
+
+    def set_modes(request, response):
+        response.response = modes_reply
+        return response
+    driver = Node('bare_driver')
+    prefix = f'/bare{os.getpid()}'
+    driver.create_service(GetJointsNames, f'{prefix}/get_joints_names', names)
+    driver.create_service(SetControlModes, f'{prefix}/set_modes', set_modes)
+    executor = SingleThreadedExecutor()
+    executor.add_node(driver)
+    adapter = NodeProcess('icub_real_adapter', ros_env, ['--ros-args', '-p', f'driver_prefix:={prefix}',
+                                                         '-p', 'driver_timeout:=20.0'], tmp_path)
+    try:
+        deadline = time.monotonic() + 60
+        while adapter.alive() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        assert adapter.process.wait(5) == 2, adapter.log()
+        lines = [line for line in adapter.log().splitlines() if line.strip()]
+        assert len(lines) == 1 and 'cannot start' in lines[0] and says in lines[0], lines
+    finally:
+        adapter.stop()
+        executor.shutdown()
+        driver.destroy_node()
