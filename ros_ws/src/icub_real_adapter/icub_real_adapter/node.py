@@ -11,6 +11,7 @@ PositionDirect messages once the rule of adapter.py has passed them.
 import re
 import time
 
+import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState, TimeReference
 from std_msgs.msg import Header, String
@@ -88,7 +89,7 @@ class ICubRealAdapter(Node):
 
     # --- start-up: the driver's services ------------------------------------------------
     def _call(self, service_type, name, request):
-        import rclpy  # spun here, before the node joins its executor
+        # Spun here, in the constructor: the node joins its executor only once it has started.
         client = self.create_client(service_type, name)
         if not client.wait_for_service(timeout_sec=self.wait_s):
             raise AdapterError(f'no driver service {name} after {self.wait_s:g} s (is the robot\'s '
