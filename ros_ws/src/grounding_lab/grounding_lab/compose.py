@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import checkpoint, dtw, models, nulls, scoring, stats
+from . import checkpoint, dtw, models, nulls, scoring, stats, sweep
 from .config import get_preset
 from .data import Layout, denormalise, load_dataset, normalisation_limits, stage_sequences
 from .generalisation import fold_name, key, split_folds
@@ -210,7 +210,7 @@ def whole_run(name, scorer, mc, params_by_stage, stages):
             "intervals": {k: stats.t_interval(v) for k, v in per.items()}, "stages": rec}
 
 
-def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_dir, log=print):
+def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_dir, log=print, command=None):
     lower, upper = normalisation_limits(dataset, config)
     scorer = Scorer(dataset, config, lower, upper)
     t0 = time.perf_counter()
@@ -219,7 +219,7 @@ def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_di
     log(f"{label(name, mc)}: full run {config.seeds} seeds in {secs:.0f} s; converged per stage "
         + ", ".join(f"{int(np.sum(r.converged))}/{len(r.converged)}" for r in stages))
     result = {"model": name, "label": label(name, mc), "model_config": mc, "config": config.to_dict(),
-              "command": "python -m grounding_lab.compose " + " ".join(sys.argv[1:]),
+              "command": command or "python -m grounding_lab.compose " + " ".join(sys.argv[1:]),
               "data": str(config.data_path) + (f" grown to {dataset['grown_from']['tools']} tools (grounding_lab.grown)"
                                                if "grown_from" in dataset else ""),
               "lexicon_sha256": dataset["lexicon_sha256"],
@@ -307,6 +307,9 @@ def main(argv=None):
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--grow", type=int, help="grow the data set's lexicon to this many tools (grounding_lab.grown: "
                    "the recorded actions, new tools that look unlike the others)")
+    p.add_argument("--only", help="only this model (its label); the sweep's tasks are runs of it")
+    p.add_argument("--command", help=argparse.SUPPRESS)       # the user's command line, as a task records it
+    sweep.add_ray_options(p)
     a = p.parse_args(argv)
     torch.set_num_threads(a.threads)
     torch.set_flush_denormal(True)
@@ -320,11 +323,38 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
-    for name, mc in model_list(a.models, Layout.of(dataset), dataset, config):
+    chosen = model_list(a.models, Layout.of(dataset), dataset, config)
+    if a.only is None:
+        # one Ray task per model (grounding_lab.sweep), each this command with --only
+        command = "python -m grounding_lab.compose " + " ".join(sweep.without_ray_options(
+            sys.argv[1:] if argv is None else argv))
+        return sweep_models(a, [label(n, mc) for n, mc in chosen], out, log, command)
+    if a.only not in [label(n, mc) for n, mc in chosen]:
+        p.error(f"--only {a.only}: not one of --models ({', '.join(label(n, mc) for n, mc in chosen)})")
+    for name, mc in chosen:
+        if label(name, mc) != a.only:
+            continue
         cfg = replace(config, hidden=mc["hidden"]) if name == "jordan" else config
-        r = run_model(name, dataset, cfg, mc, a.splits.split(","), cap, fcap, out, log)
+        r = run_model(name, dataset, cfg, mc, a.splits.split(","), cap, fcap, out, log, a.command)
         (out / f"{label(name, mc)}.json").write_text(json.dumps(r, indent=1))
         log(f"wrote {out / (label(name, mc) + '.json')}")
+    return 0
+
+
+def sweep_models(a, labels, out, log, command):
+    """Every model of --models as one task of a sweep (on a local Ray, or a cluster with --address)."""
+    same = ["--data", a.data, "--models", a.models, "--seeds", str(a.seeds), "--splits", a.splits,
+            "--threads", str(a.threads)]
+    for flag, value in (("--max-epochs", a.max_epochs), ("--fold-epochs", a.fold_epochs), ("--grow", a.grow)):
+        if value is not None:
+            same += [flag, str(value)]
+    same += ["--quick"] if a.quick else []
+    tasks = [sweep.Task(name, "grounding_lab.compose", (*same, "--out", sweep.sweep_task.OUT, "--only", name,
+                                                        "--command", command), (a.data,)) for name in labels]
+    try:
+        sweep.run(tasks, out, a.address, a.workers, log)
+    except sweep.SweepStopped:
+        return 130
     return 0
 
 
