@@ -1,7 +1,6 @@
 """The dataset file: the contract of docs/dataset.md, determinism, and a lexicon that grows."""
 import copy
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -97,18 +96,6 @@ def test_ik_residuals_are_in_the_file(dataset, lexicon):
         assert report['orientation_error_rad'] >= 0.0, name
 
 
-@pytest.fixture(scope='module')
-def portable_recording(tmp_path_factory):
-    """scripts/make_dataset.sh in its own process (the portable recording), into a temporary file."""
-    folder = tmp_path_factory.mktemp('recording')
-    output, figure = folder / 'dataset.json', folder / 'trajectories.png'
-    result = subprocess.run(['bash', str(repo_root() / 'scripts' / 'make_dataset.sh'),
-                             '--output', str(output), '--figure', str(figure)],
-                            capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr
-    return json.loads(result.stdout.strip().splitlines()[-1]), output, figure
-
-
 def test_the_committed_file_is_the_canonical_one():
     assert canonical_digests()['dataset_v1.json'] == sha256_of(COMMITTED_DATASET)
     assert is_canonical(COMMITTED_DATASET)
@@ -162,7 +149,12 @@ def test_the_portable_environment_keeps_a_users_glibc_tunables():
 
 
 def test_a_lexicon_with_one_more_action_and_tool_gives_a_larger_dataset(dataset, tmp_path):
+    # Two of the project's actions (one per abstract word) and a new one: the recordings are
+    # per action, so a small lexicon shows what the full one would, at a sixth of the time.
     raw = raw_lexicon()
+    raw['actions'] = [a for a in raw['actions'] if a['name'] in ('CHOP', 'SLICE')]
+    raw['tools'] = [t for t in raw['tools'] if t['name'] in ('KNIFE', 'SLICER')]
+    smaller = len(raw['actions'])
     raw['tools'].append({'name': 'SPOON', 'size': 'small', 'colour': 'green', 'shape': 'disc',
                          'parts': [{'cylinder': [0.02, 0.01], 'at': [0.0, 0.0]}]})
     raw['actions'].append({'name': 'STIR', 'target': [-0.26, 0.19, 0.03], 'iterative': True,
@@ -172,9 +164,9 @@ def test_a_lexicon_with_one_more_action_and_tool_gives_a_larger_dataset(dataset,
     output = tmp_path / 'dataset.json'
     assert main(['--lexicon', str(path), '--output', str(output), '--figure', '']) == 0
     bigger = json.loads(output.read_text())
-    assert len(bigger['sequences']) == 39
-    assert bigger['action_words'][-3:] == ['STIR', 'USE', 'MAKE']
-    assert bigger['object_words'][-1] == 'SPOON'
+    assert len(bigger['sequences']) == 3 * (smaller + 1)
+    assert bigger['action_words'] == ['CHOP', 'SLICE', 'STIR', 'USE', 'MAKE']
+    assert bigger['object_words'] == ['KNIFE', 'SLICER', 'SPOON']
     assert bigger['features']['SPOON'][0] == 0.0
     stir = [s for s in bigger['sequences'] if s['action'] == 'STIR']
     assert [(s['stage'], s['action_word'], s['object_word']) for s in stir] == \
@@ -188,17 +180,17 @@ def test_a_lexicon_with_one_more_action_and_tool_gives_a_larger_dataset(dataset,
 
 def test_an_unreachable_target_names_its_action_and_writes_nothing(tmp_path, capsys):
     raw = raw_lexicon()
-    raw['actions'][3]['target'] = [0.4, 0.6, 0.5]
+    raw['actions'][0]['target'] = [0.4, 0.6, 0.5]   # the first planned: it fails in seconds
     path = tmp_path / 'lexicon.json'
     path.write_text(json.dumps(raw))
     output = tmp_path / 'dataset.json'
     output.write_text('previous')
     assert main(['--lexicon', str(path), '--output', str(output), '--figure', '']) == 2
-    assert 'action POUND' in capsys.readouterr().err
+    assert 'action CHOP' in capsys.readouterr().err
     assert output.read_text() == 'previous'
     assert sorted(tmp_path.iterdir()) == sorted([path, output])  # no partial file left behind
     lexicon = parse_lexicon(raw)
-    with pytest.raises(UnreachableError, match=r'action POUND: target \(0.4, 0.6, 0.5\)'):
+    with pytest.raises(UnreachableError, match=r'action CHOP: target \(0.4, 0.6, 0.5\)'):
         record_lexicon(lexicon)
 
 
