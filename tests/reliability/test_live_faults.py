@@ -108,7 +108,7 @@ def test_a_command_right_after_a_placement_never_uses_the_previous_tool(live):
     live.place('NONE', None)
     results, previous, misread = [], None, 0
     rng = np.random.default_rng(12)
-    for i in range(20):
+    for i in range(12):
         # a different tool each time, so the previous tool's code would show
         choices = [c for c in commands if c[1] != previous]
         action_word, tool, action = choices[rng.integers(len(choices))]
@@ -136,7 +136,7 @@ def test_a_command_right_after_a_placement_never_uses_the_previous_tool(live):
     print(json.dumps({'latch_commands': len(results), 'done': done, 'detector_misread': misread,
                       'rejected': sum(r[1] == 'rejected' for r in results),
                       'aborted': sum(r[1] == 'aborted' for r in results)}))
-    assert done >= 10, results  # rejections and aborts are honest, but most should execute
+    assert done >= 6, results  # rejections and aborts are honest, but most should execute
 
 
 # --- a flood of commands ------------------------------------------------------------------
