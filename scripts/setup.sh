@@ -4,6 +4,7 @@
 # the inputs' hash lets a second run finish in well under a second.
 set -euo pipefail
 if [[ " $* " == *" --help "* || " $* " == *" -h "* ]]; then sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0; fi
+if [[ $# -gt 0 ]]; then echo "setup.sh: takes no arguments, not '$*' (--help says what it does)" >&2; exit 2; fi
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 PYTHON="${PYTHON:-python3}"

@@ -48,9 +48,7 @@ def shell_scripts() -> list[str]:
 
 
 # Known to fail today, in files being changed elsewhere: strict, so a fix shows (then drop the mark).
-KNOWN = {
-    'setup.sh': 'ignores its arguments (an edit there reinstalls every venv: its text is in the setup hash)',
-}
+KNOWN: dict[str, str] = {}
 NOT_TRIED = {
     'test.sh': "pytest's own convention: a usage error exits 4",
     'bench_graph.sh': 'starts its graph before the benchmark reads its arguments',
