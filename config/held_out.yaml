@@ -1,4 +1,4 @@
-# The many-to-many lexicon's model with one abstract command never heard (issue 28, item 7):
+# The many-to-many lexicon's model with one abstract command never heard:
 # models/held_out.pt, the `transfer` family (docs/models.md) trained on data/dataset_many_to_many.json
 # without "USE KNIFE" (grounding_train --model transfer --hold-out "USE KNIFE"; its checkpoint's
 # extra.held_out names it). Layered on config/graph.yaml:

@@ -1,4 +1,4 @@
-# The many-to-many model (issue 10, results/generalisation/report.md): data/lexicon_many_to_many.json,
+# The many-to-many model (results/generalisation/report.md): data/lexicon_many_to_many.json,
 # 6 tools each affording one iterative and one non-iterative action, so "USE KNIFE" (CHOP) and
 # "MAKE KNIFE" (SLICE) differ only in the word. Layered on config/graph.yaml:
 #   scripts/run_graph.sh --model config/many_to_many.yaml

@@ -7,7 +7,7 @@ Each candidate is RENDERER:WORKERS (the renderer 'tiny' or 'egl', the number of 
 processes). For every repeat, every candidate in turn starts its own icub_bridge asking for
 --camera-rate frames per second, and what it publishes is counted for --seconds; candidates
 are interleaved so that a change in the machine's load hits them alike. The first candidate
-is the baseline (the TinyRenderer with one worker, the bridge before issue 15). It also
+is the baseline (the TinyRenderer with one worker, the bridge before its render workers). It also
 times single frames of each renderer in a render worker ("frame time", the arm in view).
 Prints one JSON line: per candidate the rates of every repeat with their min and median, the
 1-minute load average around each run, and the ratios to the baseline.

@@ -1,4 +1,4 @@
-"""A command the network never heard, live (issue 28, item 7): models/held_out.pt (config/held_out.yaml)
+"""A command the network never heard, live: models/held_out.pt (config/held_out.yaml)
 was trained without "USE KNIFE". Offline, its shipped seed's closed-loop movement for that command is
 scored by DTW against the recorded actions; live, the graph executes the command with the KNIFE in
 view, and the executed action must be the one the offline evaluation gives."""

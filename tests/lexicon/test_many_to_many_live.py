@@ -1,4 +1,4 @@
-"""The many-to-many model live (issue 10, item 7): with the KNIFE in view, "USE KNIFE" and
+"""The many-to-many model live: with the KNIFE in view, "USE KNIFE" and
 "MAKE KNIFE" are different movements, each nearest its own target (CHOP, SLICE), and so are
 "CHOP KNIFE" and "SLICE KNIFE", which differ only in the action word. The graph runs as
 scripts/run_graph.sh --model config/many_to_many.yaml runs it (that file layered on

@@ -1,4 +1,4 @@
-"""A word is a data change, end to end (issue 10, item 2), following docs/lexicon.md's
+"""A word is a data change, end to end, following docs/lexicon.md's
 "How to add a word" step by step: a tool (MALLET), its basic action (TAP, a Table-1-style
 target) and a new abstract word (STRIKE, grounded on the existing HIT and POUND and on TAP),
 then make_dataset, train (short), evaluate and the live graph, with no code edit."""

@@ -158,7 +158,7 @@ def test_a_step_waits_for_the_period_and_for_the_arm_but_not_forever(runner):
     assert statuses(hear_robot(runner, 1.5, far), 'executing')[0].fields['step'] == 3   # step_timeout (1 s)
 
 
-# --- faults end a command honestly (issue 12) ----------------------------------------------
+# --- faults end a command honestly ----------------------------------------------
 def started(runner, tool='KNIFE', text='CHOP KNIFE', now=0.0):
     runner.on_features(now, DATASET['features'][tool])
     hear_robot(runner, now)

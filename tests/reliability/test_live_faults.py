@@ -1,4 +1,4 @@
-"""The live graph under bad input and floods (issue 12): malformed messages on every topic every
+"""The live graph under bad input and floods: malformed messages on every topic every
 node subscribes to, a flood of commands, commands right after placements, and a monitor that
 checks every joint state against the URDF limits throughout. One graph for the module."""
 from __future__ import annotations

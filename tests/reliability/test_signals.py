@@ -1,4 +1,4 @@
-"""A clean stop (issue 12): every node exits 0 with no traceback on SIGINT, on SIGTERM, and on a
+"""A clean stop: every node exits 0 with no traceback on SIGINT, on SIGTERM, and on a
 second SIGINT during its shutdown, each sent to the node's process group, as a terminal's
 Ctrl-C is. (run_graph.sh's own Ctrl-C is tested in test_supervision.py.)"""
 from __future__ import annotations

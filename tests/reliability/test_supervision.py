@@ -1,4 +1,4 @@
-"""Supervision and honest endings on the whole graph as run_graph.sh runs it (issue 12).
+"""Supervision and honest endings on the whole graph as run_graph.sh runs it.
 
 One run_graph.sh for the module, in a process group of its own. The bridge is killed during a
 command: the command ends `aborted`, never `done`; the bridge is restarted and a command

@@ -1,4 +1,4 @@
-"""Two hosts (issue 12): the bridge in one network namespace, the detector, tracker, network and
+"""Two hosts: the bridge in one network namespace, the detector, tracker, network and
 the user's client in another, joined only by a veth pair; a command executes correctly.
 
 Discovery is set for that link (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, each side the other's

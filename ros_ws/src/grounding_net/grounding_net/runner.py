@@ -51,7 +51,7 @@ class RunnerConfig:
     # (a partly seen SAW read as a small dumbbell was latched in a test). Features equal to the last scene's
     # may still come from frames taken before the change (a busy detector works through its
     # queue), so they count only when heard same_scene_settle after the change (a 1.5 s wait
-    # sufficed in 48 of 48 probes, issue 12). A command waits at most scene_timeout for that
+    # sufficed in 48 of 48 probes). A command waits at most scene_timeout for that
     # (a loaded machine's camera pipeline was seen 7 s behind a placement).
     settle_count: int = 3
     settle_time: float = 1.0        # s
