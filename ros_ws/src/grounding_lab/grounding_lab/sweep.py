@@ -28,6 +28,7 @@ from . import sweep_task, task_cache
 
 RETRIES = 3                  # a task whose worker or node died runs again, up to this many times
 TASK_FOLDER = "runs/tasks"   # under OUT: the cache of finished tasks (runs/ is never committed)
+MAX_TEMP_BASE = 32           # characters of the local Ray's temporary folder's parent
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,10 @@ def connect(address=None, workers=None):
     if address:
         ray.init(address=address, **opts)
         return ray, None
-    temp = tempfile.mkdtemp(prefix="grounding-ray-")
+    # Ray's sockets live in TEMP/session_<date>/sockets/: AF_UNIX paths end at 107 bytes, so a long
+    # TMPDIR (a test's folder) gives way to /tmp
+    base = tempfile.gettempdir()
+    temp = tempfile.mkdtemp(prefix="grounding-ray-", dir=base if len(base) <= MAX_TEMP_BASE else "/tmp")
     ray.init(num_cpus=workers or os.cpu_count(), _temp_dir=temp, object_store_memory=256 << 20, **opts)
     return ray, temp
 
@@ -174,6 +178,7 @@ def _run_on_ray(todo, keys, expect, cache, out, address, workers, total, log):
                 cache.materialise(t.name, keys[t.name], out)
                 done.add(t.name)
                 log(f"sweep: {t.name} done in {record['seconds']:.0f} s on {record['node']} ({record['node_id']})")
+                progress.slots = int(ray.cluster_resources().get("CPU", 0))     # fewer after a node died
                 progress.update(1)
         progress.close()
         timing["tasks_s"] = time.perf_counter() - t0
