@@ -1,5 +1,5 @@
 """results/report.md's prose quotes the counts of the lexicon that was evaluated, not the
-paper's, and its section on issue 10 comes from generalise.sh's JSON. Pure: a small lexicon's
+paper's, and its section beyond the paper's lexicon comes from generalise.sh's JSON. Pure: a small lexicon's
 evaluation and evidence are written here by hand (4 tools, 8 actions, so no count of it is one
 of the paper lexicon's 6, 12, 24 or 132), nothing is trained."""
 import json
@@ -91,7 +91,7 @@ def generalisation(data, fold_epochs, full_epochs, held_out):
             "splits": {"loo": split, "basic_pairs": {"applicable": False, "reason": "no such pair"}}}
 
 
-def test_the_issue_10_section_is_made_from_the_generalisation_json(tmp_path):
+def test_the_beyond_the_paper_section_is_made_from_the_generalisation_json(tmp_path):
     assert generalisation_section(tmp_path / "generalisation") == []       # generalise.sh not run: no section
     d = tmp_path / "generalisation"
     write_json(d / "paper" / "generalisation.json", generalisation("data/dataset_v1.json", 7, 70, 0.61))
@@ -106,7 +106,7 @@ def test_the_issue_10_section_is_made_from_the_generalisation_json(tmp_path):
          "accuracy_after_III": {"mean": 1 / t, "ci95": [0, 2 / t]}}
         for t in (5, 10)]})
     text = "\n".join(generalisation_section(d))
-    assert text.startswith("## Beyond the paper's lexicon (issue 10)")
+    assert text.startswith("## Beyond the paper's lexicon")
     assert "[`generalisation/report.md`](generalisation/report.md)" in text
     assert "Paper lexicon: 4 seeds, held-out folds trained up to 7 epochs per stage, the full run up to 70." in text
     assert ("Many-to-many lexicon: 4 seeds, held-out folds trained up to 9 epochs per stage, the full run up to 90."

@@ -1,4 +1,4 @@
-"""Held-out evaluation of every model family by the same code (issue 28).
+"""Held-out evaluation of every model family by the same code.
 
     python -m grounding_lab.compose --data data/dataset_many_to_many.json --models jordan,transfer,mtrnn \
         --out results/generalisation/models/many_to_many [--seeds 25] [--splits loo,tool_pairs] [--quick]

@@ -1,4 +1,4 @@
-"""Held-out commands (issue 10, item 3): do the abstract words generalise to a tool whose
+"""Held-out commands: do the abstract words generalise to a tool whose
 abstract command was never heard?
 
     python -m grounding_lab.generalisation --data data/dataset_v1.json --out DIR [--quick]

@@ -1,4 +1,4 @@
-"""Many-to-many lexicons grown to more tools from the recorded data set (issue 28, item 4).
+"""Many-to-many lexicons grown to more tools from the recorded data set.
 
     grown(dataset_many_to_many, n_tools) -> a data set dict with n_tools tools
 

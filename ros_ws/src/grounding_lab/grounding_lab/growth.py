@@ -1,4 +1,4 @@
-"""Cost against lexicon size (issue 10, item 6): 12, 24 and 48 tools.
+"""Cost against lexicon size: 12, 24 and 48 tools.
 
     python -m grounding_lab.growth --out DIR [--quick] [--sizes 12,24,48]
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-GOAL = 0.90      # issue 10: held-out abstract commands, many-to-many lexicon
+GOAL = 0.90      # the goal for held-out abstract commands, many-to-many lexicon
 
 
 def pct(x):
@@ -151,7 +151,7 @@ def write(dirpath):
     d = Path(dirpath)
     paper, m2m = load_generalisation(d / "paper"), load_generalisation(d / "many_to_many")
     L = ["# Beyond the paper's lexicon", ""] + models_section(d) + [
-         "## The reference model's held-out commands (issue 10)", "",
+         "## The reference model's held-out commands", "",
          "Made by `scripts/generalise.sh` (grounding_lab.generalisation, stage4, growth, lexicon_report). "
          "Accuracy is closed-loop nearest-target accuracy (the produced movement's DTW is smallest to its own "
          "action's recorded trajectory, among its class and among all targets), per seed, mean with a 95% "
@@ -198,14 +198,14 @@ def lexicon_description(g):
 
 
 def summary_section(dirpath, link="generalisation/"):
-    """results/report.md's section on issue 10: the budgets the JSON records, then headline();
+    """results/report.md's section beyond the paper's lexicon: the budgets the JSON records, then headline();
     `link` is DIR as seen from results/report.md."""
     d = Path(dirpath)
     paper, m2m = load_generalisation(d / "paper"), load_generalisation(d / "many_to_many")
     budgets = "".join(f" {name}: {g['config']['seeds']} seeds, held-out folds trained up to {g['fold_max_epochs']} "
                       f"epochs per stage, the full run up to {g['config']['max_epochs']}."
                       for name, g in (("Paper lexicon", paper), ("Many-to-many lexicon", m2m)) if g)
-    L = ["## Beyond the paper's lexicon (issue 10)", "",
+    L = ["## Beyond the paper's lexicon", "",
          "Held-out commands, a many-to-many lexicon where the words must choose the action, words learned later and "
          f"the cost of a larger lexicon: [`{link}report.md`]({link}report.md) (made by `scripts/generalise.sh`; "
          "closed-loop nearest-target accuracy, mean [95% t-interval] over seeds, Wilcoxon paired over seeds)." + budgets, ""]
@@ -213,7 +213,7 @@ def summary_section(dirpath, link="generalisation/"):
 
 
 def headline(paper, m2m, s4, growth, link="generalisation/"):
-    """A few lines for results/report.md's section on issue 10 (the rest: generalisation/report.md)."""
+    """A few lines for results/report.md's section beyond the paper's lexicon (the rest: generalisation/report.md)."""
     L = []
     for name, g in (("paper lexicon", paper), ("many-to-many lexicon", m2m)):
         if g is None:
@@ -248,7 +248,7 @@ def headline(paper, m2m, s4, growth, link="generalisation/"):
 
 
 
-# --- issue 28: every model family on held-out commands (grounding_lab.compose) --------------------
+# --- every model family on held-out commands (grounding_lab.compose) --------------------
 
 GOALS = (("paper", "loo", "paper lexicon, leave-one-out", "held out >= 95%, never below its null"),
          ("many_to_many", "loo", "many-to-many, leave-one-out, 6 tools",
@@ -452,9 +452,9 @@ def cost_table(res):
 def models_section(d):
     res = model_results(d)
     if not res:
-        return ["## Every model on held-out commands (issue 28)", "", "Not run.", ""]
+        return ["## Every model on held-out commands", "", "Not run.", ""]
     models_figure(res, Path(d) / "models.png")
-    L = ["## Every model on held-out commands (issue 28)", "",
+    L = ["## Every model on held-out commands", "",
          "![held-out accuracy against tools per abstract word](models.png)", "",
          "Held-out command accuracy (leave-one-out) against the number of tools each abstract word is heard with, "
          "one line per model (mean, 95% t-interval over seeds), each model's null before any abstract word "

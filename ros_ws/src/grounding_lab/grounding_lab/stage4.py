@@ -1,4 +1,4 @@
-"""Words learned later (issue 10, item 5): a stage IV adds new words to a trained network.
+"""Words learned later: a stage IV adds new words to a trained network.
 
     python -m grounding_lab.stage4 --data data/dataset_v1.json --out DIR [--quick]
 

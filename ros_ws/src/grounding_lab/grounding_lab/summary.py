@@ -265,7 +265,7 @@ def claims_figure(pe, title, path):
 
 
 def generalisation_section(folder):
-    """results/report.md's section on issue 10, from scripts/generalise.sh's JSON in `folder`
+    """results/report.md's section beyond the paper's lexicon, from scripts/generalise.sh's JSON in `folder`
     (lexicon_report.summary_section); nothing when generalise.sh has not written there."""
     if not folder.is_dir():
         return []

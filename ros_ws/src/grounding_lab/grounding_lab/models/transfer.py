@@ -36,7 +36,7 @@ from . import jordan
 
 NAME = "transfer"
 ANCHOR = ("Cangelosi & Riga 2006 (grounding transfer: higher-order words inherit the grounding of basic "
-          "ones); the movement code: issue 28's 'an action code learned from the movement itself'")
+          "ones); the movement code: an action code learned from the movement itself")
 DEFAULTS = {"hidden": 13, "channels": 8, "kernel": 3, "encoder_init": 0.3, "affordance_epochs": 2000,
             "affordance_lr": 0.1, "query_bound": 1e6, "routing_lr": 0.05,
             "routing_mse_threshold": 1e-6}
