@@ -46,7 +46,15 @@ def test_trained_command_executes_its_action(live, action_word, object_word, act
     assert statuses[0]['grip'] == ('power' if LEXICON.tool(object_word).is_big else 'precision')
     executing = [s for s in statuses if s['state'] == 'executing']
     assert [s['step'] for s in executing] == list(range(1, 13))
-    assert done['nearest_action'] == action, done['dtw']
+    offline = offline_summary(default_checkpoint(), f'{action_word} {object_word}', object_word)['dtw']
+    assert min(offline, key=offline.get) == action, offline   # the shipped model knows it offline
+    first, second = sorted(offline, key=offline.get)[:2]
+    if margin(offline, first, second) < TIE_MARGIN:
+        # Offline the movement lies between two actions (MAKE SLICER: SLICE 0.846, CHOP 0.868):
+        # live tracking decides which is nearer, so either of the two is the same movement.
+        assert done['nearest_action'] in (first, second), (done['dtw'], offline)
+    else:
+        assert done['nearest_action'] == action, (done['dtw'], offline)
 
 
 @pytest.mark.parametrize('text, fragment', [
@@ -101,6 +109,8 @@ INCOMPATIBLE = [('USE HAMMER', 'KNIFE', 'HIT'), ('CHOP HAMMER', 'KNIFE', 'HIT'),
 # Where the offline rollout's two distances differ by less than this share, which cue the
 # movement follows is a toss-up for millimetres of live tracking: not asserted there.
 CLEAR_MARGIN = 0.25
+# A trained command whose offline rollout is this close to a second action.
+TIE_MARGIN = 0.05
 
 
 def follows(dtw, seen_action, word_action):

@@ -12,7 +12,8 @@ from grounding_lab.data import load_dataset
 from icub_ros.graph import load_params
 
 LEXICON_READERS = ('icub_bridge', 'object_detector', 'icub_viewer')
-MODEL_FILES = [f for f in sorted((ROOT / 'config').glob('*.yaml')) if f.name != 'graph.yaml']
+# graph.yaml is every graph's; real_icub.yaml chooses the robot, not a model.
+MODEL_FILES = [f for f in sorted((ROOT / 'config').glob('*.yaml')) if f.name not in ('graph.yaml', 'real_icub.yaml')]
 
 
 @pytest.mark.parametrize('path', MODEL_FILES, ids=lambda p: p.name)

@@ -12,7 +12,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- pip-installed by scripts/setup.sh: dtaidistance, icub_sim -->
+  <!-- pip-installed by scripts/setup.sh: dtaidistance, icub_sim, ray -->
   <!-- the fused trainer (fused.cpp) is built by g++ (Debian build-essential) at setup -->
   <exec_depend>build-essential</exec_depend>
   <test_depend>python3-pytest</test_depend>
