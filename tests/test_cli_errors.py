@@ -240,9 +240,7 @@ FILE_CASES = [
     ('provenance: a data set that is not canonical', [PY, '-m', 'grounding_lab.provenance', 'check',
                                                       '{bad}/bad.json'], 'not a canonical data set'),
 ]
-KNOWN_FILE_CASES = {
-    'run_graph.sh: params not YAML': "icub_graph's supervisor: a traceback, exit 1, for a params file that is not YAML",
-}
+KNOWN_FILE_CASES: dict[str, str] = {}
 
 
 def module_in_tree(command) -> bool:

@@ -50,6 +50,8 @@ class GraphConfig:
         for kind, path in (('params', self.user_params), ('model params', self.model_params)):
             if path and not Path(path).is_file():
                 raise UsageError(f'no {kind} file {path}')
+            if path:
+                self._check_yaml(kind, path)
         if self.step_period is not None and not 0.02 <= self.step_period <= 10.0:
             raise UsageError(f'--step-period must be between 0.02 and 10 s, not {self.step_period:g}')
         if self.robot not in ROBOTS:
@@ -60,6 +62,15 @@ class GraphConfig:
     def nodes(self) -> tuple[str, ...]:
         """The graph's nodes in start order: the robot's driver first."""
         return NODES if self.robot == 'sim' else (REAL_ADAPTER,) + NODES[1:]
+
+    @staticmethod
+    def _check_yaml(kind: str, path) -> None:
+        """UsageError naming a params file that is not a ROS params YAML (a mapping of node
+        sections), before any node is started with it."""
+        try:
+            load_params(path)
+        except Exception as err:  # noqa: BLE001 - yaml's errors and a wrong shape alike
+            raise UsageError(f'{kind} file {path} is not a ROS params YAML ({type(err).__name__})') from None
 
     def params_files(self) -> list[Path]:
         robot = [params_file().with_name(Path(REAL_PARAMS_FILE).name)] if self.robot == 'real' else []
