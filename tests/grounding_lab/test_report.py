@@ -1,5 +1,6 @@
 """grounding_evaluate on a tiny run, and the quick reproduce script CI runs."""
 import json
+import math
 import os
 import subprocess
 from pathlib import Path
@@ -63,3 +64,18 @@ def test_reproduce_answers_help_before_any_setup():
     r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--help"], capture_output=True, text=True,
                        timeout=10, cwd=ROOT)
     assert r.returncode == 0 and "--quick" in r.stdout and "==" not in r.stdout
+
+
+def claims(share=0.5, native_mean=0.9899, verdict="agrees"):
+    return {"claims": [{"share": share, "perturbed": {"native": {"mean": native_mean}}, "verdict": verdict}]}
+
+
+def test_verify_holds_portable_figures_to_the_number_and_leaves_the_native_builds_out():
+    """The native build sums in another order on each CPU: its figures move, its verdicts may
+    not; the portable build's figures may not move by one bit."""
+    from grounding_lab.verify import compare
+    got = compare(claims(), claims(native_mean=0.5), exact=True)
+    assert got["differ"] == [] and got["figures"] == 1 and got["native"] == 1
+    one_bit = compare(claims(), claims(share=math.nextafter(0.5, 1)), exact=True)
+    assert [d[0] for d in one_bit["differ"]] == ["claims/0/share"]
+    assert len(compare(claims(), claims(verdict="not shown"), exact=True)["verdicts_differ"]) == 1

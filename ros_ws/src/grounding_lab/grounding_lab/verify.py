@@ -4,7 +4,10 @@ Compares every figure and every verdict of the results files (evidence.json, met
 each preset's evaluation.json and metrics.json) and prints one line. Figures must be equal
 exactly when both runs used the portable build on the same canonical data set, the case that
 reproduces to the number on every x86-64 CPU; otherwise within TOLERANCE (relative, with
-ABSOLUTE_FLOOR for figures near 0). Verdicts must be equal in every case. Timings, the code
+ABSOLUTE_FLOOR for figures near 0). The native-build perturbation's figures (perturbed/native)
+come from the -march=native -ffast-math build, which sums in another order on each CPU; training
+amplifies that, so with few seeds its intervals move by a fifth between CPUs. They are counted and
+not compared; their verdicts and fragile flags are. Verdicts must be equal in every case. Timings, the code
 commit and the machine's folders are not figures and are not compared.
 
 Exit status 0: reproduced; 1: a figure or verdict differs; 2: a file is missing or unreadable.
@@ -52,10 +55,16 @@ def exact_expected(reference, candidate):
         records[0].get("data_sha256") == records[1].get("data_sha256")
 
 
+def from_native_build(path):
+    """A figure of the native-build perturbation: machine-dependent by design."""
+    return any(a == "perturbed" and b == "native" for a, b in zip(path, path[1:]))
+
+
 def compare(reference, candidate, exact):
-    """Counts of equal figures, differing figures and differing verdicts, and the worst ones."""
+    """Counts of figures compared and of the native build's (not compared), differing figures
+    and differing verdicts, and the worst ones."""
     ref, cand = dict(walk(reference)), dict(walk(candidate))
-    out = {"figures": 0, "differ": [], "verdicts": 0, "verdicts_differ": [], "missing": []}
+    out = {"figures": 0, "native": 0, "differ": [], "verdicts": 0, "verdicts_differ": [], "missing": []}
     for path, a in ref.items():
         if path not in cand:
             out["missing"].append("/".join(path))
@@ -66,6 +75,9 @@ def compare(reference, candidate, exact):
             if a != b:
                 out["verdicts_differ"].append(("/".join(path), a, b))
         elif isinstance(a, (int, float)) and not isinstance(a, bool) and isinstance(b, (int, float)):
+            if from_native_build(path):
+                out["native"] += 1
+                continue
             out["figures"] += 1
             same = a == b or (math.isnan(a) and math.isnan(b)) if exact else \
                 abs(a - b) <= max(TOLERANCE * max(abs(a), abs(b)), ABSOLUTE_FLOOR)
@@ -96,7 +108,7 @@ def main(argv=None):
         print(err, file=sys.stderr)
         return 2
     exact = exact_expected(*evidence)
-    total = {"figures": 0, "differ": [], "verdicts": 0, "verdicts_differ": [], "missing": []}
+    total = {"figures": 0, "native": 0, "differ": [], "verdicts": 0, "verdicts_differ": [], "missing": []}
     for name in FILES:
         if not (Path(a.reference) / name).is_file():
             continue
@@ -114,6 +126,7 @@ def main(argv=None):
         f"within {TOLERANCE:.0%} (relative, {ABSOLUTE_FLOOR} absolute floor)"
     ok = not (total["differ"] or total["verdicts_differ"] or total["missing"])
     print(f"verify: {total['figures'] - len(total['differ'])} of {total['figures']} figures {rule}, "
+          f"{total['native']} of the native build not compared (machine-dependent), "
           f"{total['verdicts'] - len(total['verdicts_differ'])} of {total['verdicts']} verdicts equal, "
           f"{len(total['missing'])} missing: " + ("REPRODUCED" if ok else "NOT REPRODUCED"))
     return 0 if ok else 1
