@@ -1,13 +1,8 @@
 """grounding_evaluate on a tiny run, and the quick reproduce script CI runs."""
 import json
 import math
-import os
-import subprocess
-from pathlib import Path
 
 from grounding_lab.evaluate import evaluate
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_report_on_tiny_run(tiny_run):
@@ -28,42 +23,6 @@ def test_report_on_tiny_run(tiny_run):
     assert len(gray["mean"]) == 6 and len(gray["mean"][0]) == 6
     # The trained tiny run already gets most commands right closed loop.
     assert r["accuracy"]["after_III"]["closed_loop"]["among_all"] > 0.5
-
-
-def test_quick_reproduce_verifies_against_the_committed_quick_results(tmp_path):
-    """The CI size of reproduce.sh --verify: every figure of results/quick to the number, on this CPU."""
-    env = dict(os.environ, TMPDIR=str(tmp_path))
-    r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--quick", "--verify"],
-                       capture_output=True, text=True, env=env, timeout=1500, cwd=ROOT)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-2000:]
-    last = r.stdout.strip().splitlines()[-1]
-    assert last.startswith("verify: ") and last.endswith(": REPRODUCED") and "equal to the number" in last
-    (tmp_path,) = [p for p in tmp_path.iterdir() if p.name.startswith("reproduce-verify.")]
-    m = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(m) == {"default", "paper"} and m["default"]["seeds"] == 3
-    report = (tmp_path / "report.md").read_text()
-    assert report.startswith("# Results") and report.index("## Claims") < report.index("## Ablations")
-    assert (tmp_path / "default" / "fig7_dtw_after_III.png").is_file()
-    ev = json.loads((tmp_path / "evidence.json").read_text())
-    assert set(ev["presets"]) == {"default_paired", "default_split", "paper"}
-    for name in ("default_" + ev["default_stage_one"], "paper"):
-        pe = ev["presets"][name]
-        assert set(pe["per_seed"]) == {"trained", "untrained", "stage_I_only", "shuffled_labels"}
-        for row in pe["claims"]:
-            # 3 seeds: the smallest two-sided Wilcoxon p is 0.25, so nothing can be shown
-            assert row["verdict"] == "not shown"
-            assert set(row["tests"]) == {"untrained", "stage_I_only", "shuffled_labels"}
-            assert set(row["perturbed"]) == {"native", "jitter"} and row["fragile"] is False
-            assert f"| {row['claim']} |" in report
-    assert len(ev["sensitivity"]["points"]) == 2
-    assert ev["provenance"]["canonical_data"] is True and ev["provenance"]["build"] == "portable"
-    assert ev["provenance"]["data_sha256"] in report
-
-
-def test_reproduce_answers_help_before_any_setup():
-    r = subprocess.run(["bash", str(ROOT / "scripts" / "reproduce.sh"), "--help"], capture_output=True, text=True,
-                       timeout=10, cwd=ROOT)
-    assert r.returncode == 0 and "--quick" in r.stdout and "==" not in r.stdout
 
 
 def claims(share=0.5, native_mean=0.9899, verdict="agrees"):

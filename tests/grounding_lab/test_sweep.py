@@ -1,10 +1,12 @@
 """The sweep runner (grounding_lab.sweep) on a real two-node Ray cluster and on a local Ray.
 
-One module-scoped cluster (local_cluster.py): a head and a second node, each `ray start --block` in
-a process group of its own, with a private temp dir. On it a small training sweep (seed groups of
-grounding_lab.train) runs while the second node is killed; its results must equal a one-worker local run's, and a
-second run must skip every task. Ctrl-C must stop a sweep, say what is finished, and leave none of
-its Ray processes behind. Every process is stopped by its own group id.
+One module-scoped cluster (local_cluster.py): a head and a second node of one CPU each, each `ray
+start --block` in a process group of its own, with a private temp dir. On it the quick evidence
+sweep (`reproduce.sh --quick --verify`, the ten parts of grounding_lab.evidence) runs while the
+second node is killed; every figure must equal the committed results/quick to the number, as the
+one-worker local run's do (grounding_lab.bench_sweep), and a second run must skip every task.
+Ctrl-C must stop a sweep, say what is finished, and leave none of its Ray processes behind.
+Every process is stopped by its own group id.
 """
 import json
 import os
@@ -20,13 +22,14 @@ import pytest
 
 from grounding_lab import task_cache
 from grounding_lab.local_cluster import LocalCluster, alive, processes_mentioning, stop_group
-from grounding_lab.verify import compare
 
 ROOT = Path(__file__).resolve().parents[2]
 VENV_BIN = ROOT / ".venv" / "bin"
 PY = str(VENV_BIN / "python")
 GROUPS = 3
 SWEEP = [PY, "-m", "grounding_lab.sweep", "train", "--seed-groups", str(GROUPS), "--seeds", "1", "--max-epochs", "5"]
+REPRODUCE = ["bash", str(ROOT / "scripts" / "reproduce.sh"), "--quick"]
+PARTS = 10      # grounding_lab.evidence's parts: 3 presets, each perturbed twice, and the grid
 
 
 def portable_env(**extra):
@@ -34,71 +37,83 @@ def portable_env(**extra):
     return dict(portable_environ(), **extra)
 
 
-def metrics_of(out):
-    return {p.parent.name: json.loads(p.read_text()) for p in sorted(Path(out).glob("seed_group_*/metrics.json"))}
-
-
 @pytest.fixture(scope="module")
-def setting(tmp_path_factory, data_path):
-    """(the cluster, the one-worker run's folder): the run goes on while the cluster starts."""
-    out = tmp_path_factory.mktemp("one_worker")
-    reference = subprocess.Popen(SWEEP + ["--data", str(data_path), "--out", str(out), "--workers", "1"],
-                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=portable_env(),
-                                 cwd=ROOT, start_new_session=True)
+def cluster():
+    cluster = LocalCluster(nodes=2, cpus=1, env=portable_env())
     try:
-        cluster = LocalCluster(nodes=2, cpus=1, env=portable_env())
-    except BaseException:
-        stop_group(reference)
-        raise
-    try:
-        text, _ = reference.communicate(timeout=600)
-        assert reference.returncode == 0, text[-3000:]
-        yield cluster, out
+        yield cluster
     finally:
         assert cluster.stop(), "a Ray process of the test cluster outlived it"
 
 
-def test_two_nodes_equal_one_worker_with_a_node_killed_mid_sweep(setting, tmp_path, data_path):
-    cluster, one_worker = setting
-    out = tmp_path / "two_nodes"
-    command = SWEEP + ["--data", str(data_path), "--out", str(out), "--address", cluster.address]
-    sweep = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=portable_env(),
+@pytest.fixture(scope="module")
+def two_node_run(cluster, tmp_path_factory):
+    """(the verify run's output, its folder): the quick sweep on both nodes, the second killed
+    when the first part has finished (both nodes hold a part then)."""
+    tmp = tmp_path_factory.mktemp("two_nodes")
+    sweep = subprocess.Popen(REPRODUCE + ["--verify", "--address", cluster.address], stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True, env=dict(os.environ, TMPDIR=str(tmp)),
                              cwd=ROOT, start_new_session=True)
     lines = []
     try:
         for line in sweep.stdout:
             lines.append(line)
-            if " done in " in line:          # the first finished task: both nodes hold one more now
+            if " done in " in line:
                 assert cluster.kill_node(1)
                 break
         lines += sweep.stdout.readlines()
-        assert sweep.wait(timeout=600) == 0, "".join(lines)
+        assert sweep.wait(timeout=900) == 0, "".join(lines)[-4000:]
     finally:
         if alive(sweep.pid):
             stop_group(sweep)
-    text = "".join(lines)
+    (folder,) = [p for p in tmp.iterdir() if p.name.startswith("reproduce-verify.")]
+    return "".join(lines), folder
+
+
+def test_the_quick_sweep_on_two_nodes_with_one_killed_reproduces_results_quick(cluster, two_node_run):
+    text, folder = two_node_run
+    last = text.strip().splitlines()[-1]
     assert "on 2 node(s)" in text, text
-    records = [json.loads(p.read_text()) for p in (out / "runs" / "tasks").glob("*/task.json")]
-    assert len(records) == GROUPS
+    assert last.startswith("verify: ") and last.endswith(": REPRODUCED") and "equal to the number" in last, text
+    records = [json.loads(p.read_text()) for p in (folder / "runs" / "tasks").glob("*/task.json")]
+    assert len(records) == PARTS
     ran_on = [r["node_id"] for r in records]
-    # the second node died with a task of its own unfinished: that task (and what was left) ran on the head
-    assert ran_on.count(cluster.node_ids[0]) >= GROUPS - 1 and set(ran_on) <= set(cluster.node_ids), ran_on
-    got, want = metrics_of(out), metrics_of(one_worker)
-    assert sorted(got) == [f"seed_group_{g}" for g in range(GROUPS)] and sorted(got) == sorted(want)
-    for group in want:
-        result = compare(want[group], got[group], exact=True)
-        assert result["figures"] > 5 and not result["differ"] and not result["missing"], (group, result)
+    # the second node died with a part of its own unfinished: that part (and what was left) ran on the head
+    assert ran_on.count(cluster.node_ids[0]) >= PARTS - 1 and set(ran_on) <= set(cluster.node_ids), ran_on
 
 
-def test_a_second_run_skips_every_task(setting, data_path):
-    cluster, one_worker = setting
-    before = {p: p.stat().st_mtime_ns for p in (one_worker / "runs" / "tasks").rglob("task.json")}
-    r = subprocess.run(SWEEP + ["--data", str(data_path), "--out", str(one_worker), "--address", cluster.address],
-                       capture_output=True, text=True, env=portable_env(), cwd=ROOT, timeout=300)
+def test_the_quick_sweep_writes_the_report_figures_and_evidence(two_node_run):
+    _, folder = two_node_run
+    m = json.loads((folder / "metrics.json").read_text())
+    assert set(m) == {"default", "paper"} and m["default"]["seeds"] == 3
+    report = (folder / "report.md").read_text()
+    assert report.startswith("# Results") and report.index("## Claims") < report.index("## Ablations")
+    assert (folder / "default" / "fig7_dtw_after_III.png").is_file()
+    ev = json.loads((folder / "evidence.json").read_text())
+    assert set(ev["presets"]) == {"default_paired", "default_split", "paper"}
+    for name in ("default_" + ev["default_stage_one"], "paper"):
+        pe = ev["presets"][name]
+        assert set(pe["per_seed"]) == {"trained", "untrained", "stage_I_only", "shuffled_labels"}
+        for row in pe["claims"]:
+            # 3 seeds: the smallest two-sided Wilcoxon p is 0.25, so nothing can be shown
+            assert row["verdict"] == "not shown"
+            assert set(row["tests"]) == {"untrained", "stage_I_only", "shuffled_labels"}
+            assert set(row["perturbed"]) == {"native", "jitter"} and row["fragile"] is False
+            assert f"| {row['claim']} |" in report
+    assert len(ev["sensitivity"]["points"]) == 2
+    assert ev["provenance"]["canonical_data"] is True and ev["provenance"]["build"] == "portable"
+    assert ev["provenance"]["data_sha256"] in report
+
+
+def test_a_second_run_skips_every_task(cluster, two_node_run):
+    _, folder = two_node_run
+    before = {p: p.stat().st_mtime_ns for p in (folder / "runs" / "tasks").rglob("task.json")}
+    r = subprocess.run(REPRODUCE + ["--out", str(folder), "--address", cluster.address],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    assert f"{GROUPS} tasks, {GROUPS} already done (skipped), 0 to run" in r.stdout, r.stdout
-    assert f"0 ran, {GROUPS} skipped" in r.stdout, r.stdout
-    assert {p: p.stat().st_mtime_ns for p in (one_worker / "runs" / "tasks").rglob("task.json")} == before
+    assert f"{PARTS} tasks, {PARTS} already done (skipped), 0 to run" in r.stdout, r.stdout
+    assert f"0 ran, {PARTS} skipped" in r.stdout, r.stdout
+    assert {p: p.stat().st_mtime_ns for p in (folder / "runs" / "tasks").rglob("task.json")} == before
 
 
 def test_ctrl_c_stops_the_sweep_and_leaves_no_ray_process(tmp_path, data_path):
