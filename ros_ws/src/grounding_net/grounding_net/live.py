@@ -8,6 +8,7 @@ step, compared by DTW with the trained ones when the command is done.
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +36,8 @@ class Execution:
     measured_stamps_ns: list = field(default_factory=list)  # the joint state each row was read from
     setpoints: list = field(default_factory=list)
     outputs: list = field(default_factory=list)
+    # The network it started on: it finishes on it even if the node swaps models meanwhile.
+    network: LiveNetwork | None = None
 
     @property
     def finished_stepping(self) -> bool:
@@ -45,8 +48,17 @@ class Execution:
         return GRIP_FOR_SIZE[bool(self.features[SIZE_INDEX] >= 0.5)]
 
 
+def model_id(checkpoint_path) -> str:
+    """A short name of the weights the node runs, for its statuses: the sha256 prefix of the
+    exported .npz (the node reads that file, not the .pt)."""
+    digest = hashlib.sha256(numpy_net.weights_path(checkpoint_path).read_bytes()).hexdigest()
+    return digest[:12]
+
+
 class LiveNetwork:
-    def __init__(self, net: numpy_net.ExportedNet, action_words, object_words, references: dict, home):
+    def __init__(self, net: numpy_net.ExportedNet, action_words, object_words, references: dict, home,
+                 model: str = ''):
+        self.model = model    # model_id of its weights, named in every status of its commands
         self.net = net        # the checkpoint's exported weights, stepped in numpy (no torch)
         self.home = np.asarray(home, dtype=float)
         self.range = normalisation_range(net.lower, net.upper)   # Eq. 4/5, the checkpoint's limits
@@ -61,10 +73,15 @@ class LiveNetwork:
         grounding_lab.numpy_net) are missing, corrupt or from another lexicon. The export
         holds every seed after stage III; `seed` is 'best' or a seed number."""
         net = numpy_net.load(checkpoint_path, seed, lexicon_sha256=dataset['lexicon_sha256'])
+        return cls.for_dataset(net, dataset, model_id(checkpoint_path))
+
+    @classmethod
+    def for_dataset(cls, net: numpy_net.ExportedNet, dataset: dict, model: str = '') -> 'LiveNetwork':
+        """Loaded weights with the data set of their lexicon (words, trained trajectories)."""
         references = {s['action']: s['joints_rad'] for s in dataset['sequences'] if s['stage'] == 2}
         # Every recorded action starts and ends here; the robot goes back to it after a command.
         home = np.mean([q[0] for q in references.values()], axis=0)
-        return cls(net, dataset['action_words'], dataset['object_words'], references, home)
+        return cls(net, dataset['action_words'], dataset['object_words'], references, home, model)
 
     # --- Eq. 4 and 5 ----------------------------------------------------------------------
     def normalise(self, joints_rad) -> np.ndarray:
@@ -80,7 +97,7 @@ class LiveNetwork:
 
     def start(self, command: VerbalCommand, features, text: str = '') -> Execution:
         return Execution(command, np.asarray(features, dtype=float).copy(), text,
-                         state=np.full(self.net.layout.n_joint, 0.5))
+                         state=np.full(self.net.layout.n_joint, 0.5), network=self)
 
     def advance(self, execution: Execution, measured_rad) -> np.ndarray:
         """Record the measured joints, run one network step, return the next set-point (rad)."""

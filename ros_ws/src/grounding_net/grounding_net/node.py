@@ -4,7 +4,8 @@ Wiring only: verbal commands, joint states and the detector's features go to the
 CommandRunner (runner.py) with the time they arrived; the effects it answers with go out as
 set-points, grasps, words and one JSON status per state change. A step timer drives the
 network closed loop on the robot: a step is due `step_period` after the last one, once the
-arm has reached its set-point (runner.py says why).
+arm has reached its set-point (runner.py says why). A slow timer asks swap.py whether the
+checkpoint was replaced on disk; a model it passes runs from the next command on.
 """
 from __future__ import annotations
 
@@ -23,13 +24,18 @@ from icub_ros.node_main import StartupError, main_for
 from icub_ros.params import declare
 from icub_ros.stamps import stamp_seconds
 from icub_ros.throttle import ThrottledWarnings
+from icub_sim.features import FEATURE_COUNT
 from icub_sim.robot import ARM_JOINTS
 
 from .live import CheckpointError, LiveNetwork
 from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, Status, Words
+from .swap import ModelWatch, Refused, Swapped, load_checked, model_identity
 
 NUMBERS = re.compile(r'[\d.]+')
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
+# How often the checkpoint's files are looked at (a few stat calls): a replaced model runs
+# from the first command 1-2 polls after the rename (swap.py waits one poll for the writer).
+MODEL_POLL_S = 1.0
 
 
 class GroundingNode(Node):
@@ -56,13 +62,17 @@ class GroundingNode(Node):
                                   minimum=0.0),
             step_timeout=param('step_timeout', base.step_timeout,
                                's: but a step never waits longer than this', minimum=0.0))
+        identity = model_identity(checkpoint)  # before loading: a file replaced meanwhile is swapped in
         try:
-            live = LiveNetwork.from_files(checkpoint, load_dataset(dataset), seed='best' if seed == 'best'
-                                          else int(seed))
+            seed = 'best' if seed == 'best' else int(seed)
+            data = load_dataset(dataset)
+            live = LiveNetwork.from_files(checkpoint, data, seed=seed)
         except (CheckpointError, DatasetError, ValueError) as err:
             raise StartupError(str(err)) from err
-        self.get_logger().info(f'loaded {checkpoint} (seed {seed}), dataset {dataset}')
+        self.get_logger().info(f'loaded {checkpoint} (seed {seed}, model {live.model}), dataset {dataset}')
         self.runner = CommandRunner(live, ARM_JOINTS, config)
+        self.model_watch = ModelWatch(
+            checkpoint, lambda: load_checked(checkpoint, seed, data, len(ARM_JOINTS), FEATURE_COUNT), identity)
         self._command_heard = None   # perf_counter s: the command in flight was heard then ...
         self._setpoint_sent = 0.0    # ... and the last set-point went out then
         self._warn = ThrottledWarnings(self.get_logger()).warn
@@ -82,6 +92,7 @@ class GroundingNode(Node):
         self.create_subscription(PointStamped, 'object_detector/target', self.on_target, qos.SENSOR_SUBSCRIBER)
         self.create_subscription(Float32MultiArray, 'object_detector/features', self.on_features, qos.LATEST)
         self.create_timer(TICK_PERIOD_S, self.on_tick)
+        self.create_timer(MODEL_POLL_S, self.on_model_poll)
 
     # --- inputs to the runner ----------------------------------------------------------
     def on_joint_states(self, msg: JointState, info=None) -> None:
@@ -119,6 +130,15 @@ class GroundingNode(Node):
 
     def on_tick(self) -> None:
         self.apply(self.runner.on_tick(self._now()))
+
+    def on_model_poll(self) -> None:
+        outcome = self.model_watch.poll()
+        if isinstance(outcome, Swapped):
+            self.runner.swap(outcome.live)
+            self.get_logger().info(f'model {outcome.live.model} loaded from {self.model_watch.checkpoint}: '
+                                   'the next command runs on it')
+        elif isinstance(outcome, Refused):
+            self.get_logger().warning(f'model not swapped, {self.runner.live.model} keeps serving: {outcome.reason}')
 
     def _now(self) -> float:
         """The node's ROS clock in seconds: the bridge's physics time with use_sim_time, so

@@ -191,6 +191,12 @@ class CommandRunner:
         self.dropped_reported_at = -math.inf
         self.last_tick_at = -math.inf
 
+    def swap(self, live: LiveNetwork) -> None:
+        """Run the next command on `live` (checked by swap.py to fit this runner's joints and
+        features). The command in flight finishes on its own (its Execution holds it); one
+        waiting for the scene is parsed again, by the new one, when it starts."""
+        self.live = live
+
     # --- inputs ------------------------------------------------------------------------
     def on_joint_state(self, now: float, names, positions, stamp_ns: int, sequence: int | None = None) -> list:
         """A joint state; the first one heard, and the first after the robot was lost or
@@ -325,7 +331,8 @@ class CommandRunner:
         self.execution = self.live.start(command, features, echo(text))
         accepted = Status('accepted', self.execution.text, {
             'words': command.text, 'grip': self.execution.grip, 'steps': self.execution.steps,
-            'features': [int(v) for v in features]})  # the tool's code it latched, for the record
+            'features': [int(v) for v in features],  # the tool's code it latched, for the record
+            'model': self.live.model})
         # The first set-point goes out now, not a period later, and first of all: the accepted
         # status (JSON, a log line) took 1-2 ms to publish, and the grasp a publish to the bridge
         # (0.2-1 ms on two cores, more with more readers), none of which the arm need wait for. The
@@ -373,28 +380,30 @@ class CommandRunner:
         execution, self.execution = self.execution, None
         return [Status('aborted', execution.text, {
             'words': execution.command.text, 'reason': reason,
-            'step': execution.step, 'steps': execution.steps})]
+            'step': execution.step, 'steps': execution.steps, 'model': execution.network.model})]
 
     def _step(self, now: float, joints) -> list:
         self.last_step_at = now
         started = time.perf_counter()  # a measurement of the network's cost, not a rule's clock
-        setpoint = self.live.advance(self.execution, joints)
+        setpoint = self.execution.network.advance(self.execution, joints)
         self.execution.measured_stamps_ns.append(self.joint_stamp_ns)  # `joints` is the newest state's
         net_step_ms = (time.perf_counter() - started) * 1e3
         return [Setpoint(tuple(float(v) for v in setpoint)),
                 Status('executing', self.execution.text, {
                     'words': self.execution.command.text, 'step': self.execution.step,
-                    'steps': self.execution.steps, 'net_step_ms': round(net_step_ms, 3)})]
+                    'steps': self.execution.steps, 'net_step_ms': round(net_step_ms, 3),
+                    'model': self.execution.network.model})]
 
     def _finish(self) -> list:
         execution, self.execution = self.execution, None
-        summary = self.live.finish(execution, self.joints.value)
+        network = execution.network
+        summary = network.finish(execution, self.joints.value)
         execution.measured_stamps_ns.append(self.joint_stamp_ns)
         # Which joint state each executed row was read from, by its stamp: a recording then
         # gives back exactly the rows the network used (the rounded values alone can match
         # several near-equal states of an arm at rest).
         summary['executed_stamps_ns'] = list(execution.measured_stamps_ns)
         return [Grasp('release'),
-                Setpoint(tuple(float(v) for v in self.live.home)),  # the next command starts where the data did
+                Setpoint(tuple(float(v) for v in network.home)),  # the next command starts where the data did
                 Words(summary['words_out']),
-                Status('done', execution.text, {'words': execution.command.text, **summary})]
+                Status('done', execution.text, {'words': execution.command.text, **summary, 'model': network.model})]
