@@ -29,7 +29,7 @@ CORE_MODULES = {
     'icub_bridge': {'simulation', 'commands'},
     'object_detector': {'detector', 'segmentation', 'descriptors', 'shape_model', 'colours'},
     'head_tracker': {'control', 'gaze'},
-    'grounding_net': {'runner', 'live', 'verbal_command'},
+    'grounding_net': {'runner', 'live', 'verbal_command', 'swap'},
     'icub_real_adapter': {'adapter'},
 }
 ROS_TOP_LEVEL = {'rclpy', 'rcl', 'rosidl_runtime_py', 'rosidl_parser', 'rosbag2_py', 'launch', 'launch_ros'}
