@@ -72,6 +72,8 @@ def test_no_lexicon_size_is_written_in_the_networks_code():
         for tok in tokenize.generate_tokens(io.StringIO(Path(path).read_text()).readline):
             if tok.type == tokenize.NUMBER and tok.string in LAYOUT_SIZES and not any(n in tok.line for n in NOT_SIZES):
                 found.append(f'{path.name}:{tok.start[0]}: {tok.line.strip()}')
-    # STEPS = 12 is the dataset contract's time steps (checked against the file's 'steps')
-    found = [f for f in found if not f.startswith('data.py') or 'STEPS = 12' not in f]
+    # STEPS = 12 is the dataset contract's time steps (checked against the file's 'steps');
+    # MODEL_ID_DIGITS = 12 the length of a model's id in the statuses
+    allowed = {'data.py': 'STEPS = 12', 'live.py': 'MODEL_ID_DIGITS = 12'}
+    found = [f for f in found if not any(f.startswith(name) and line in f for name, line in allowed.items())]
     assert not found, '\n'.join(found)

@@ -48,11 +48,16 @@ class Execution:
         return GRIP_FOR_SIZE[bool(self.features[SIZE_INDEX] >= 0.5)]
 
 
+# Hex digits of a model's id: as many as git's short commit names, unique among the models one
+# machine holds.
+MODEL_ID_DIGITS = 12
+
+
 def model_id(checkpoint_path) -> str:
     """A short name of the weights the node runs, for its statuses: the sha256 prefix of the
     exported .npz (the node reads that file, not the .pt)."""
     digest = hashlib.sha256(numpy_net.weights_path(checkpoint_path).read_bytes()).hexdigest()
-    return digest[:12]
+    return digest[:MODEL_ID_DIGITS]
 
 
 class LiveNetwork:
