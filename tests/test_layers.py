@@ -21,7 +21,7 @@ import pytest
 from rosgraph import ROOT
 
 NODE_PACKAGES = {'icub_bridge', 'object_detector', 'head_tracker', 'grounding_net', 'icub_viewer', 'icub_recorder',
-                 'icub_real_adapter'}
+                 'icub_real_adapter', 'word_teacher'}
 SHARED_ROS = {'icub_ros'}
 PURE_PACKAGES = {'perception_geometry', 'grounding_lab'}   # and every package under sim/
 # Each node package's pure core (docs/map.md): its rules without ROS.
@@ -31,6 +31,7 @@ CORE_MODULES = {
     'head_tracker': {'control', 'gaze'},
     'grounding_net': {'runner', 'live', 'verbal_command', 'swap'},
     'icub_real_adapter': {'adapter'},
+    'word_teacher': {'request', 'demonstration', 'lesson'},
 }
 ROS_TOP_LEVEL = {'rclpy', 'rcl', 'rosidl_runtime_py', 'rosidl_parser', 'rosbag2_py', 'launch', 'launch_ros'}
 

@@ -74,6 +74,6 @@ def test_no_lexicon_size_is_written_in_the_networks_code():
                 found.append(f'{path.name}:{tok.start[0]}: {tok.line.strip()}')
     # STEPS = 12 is the dataset contract's time steps (checked against the file's 'steps');
     # MODEL_ID_DIGITS = 12 the length of a model's id in the statuses
-    allowed = {'data.py': 'STEPS = 12', 'live.py': 'MODEL_ID_DIGITS = 12'}
+    allowed = {'data.py': 'STEPS = 12', 'numpy_net.py': 'MODEL_ID_DIGITS = 12'}
     found = [f for f in found if not any(f.startswith(name) and line in f for name, line in allowed.items())]
     assert not found, '\n'.join(found)

@@ -7,6 +7,7 @@ tests/grounding_lab/test_numpy_net.py proves `step` equals model.py's torch forw
 """
 from __future__ import annotations
 
+import hashlib
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,6 +64,18 @@ class ExportedNet:
 def weights_path(checkpoint_path) -> Path:
     """Where the exported weights of a checkpoint lie: same name, .npz."""
     return Path(checkpoint_path).with_suffix(".npz")
+
+
+# Hex digits of a model's id: as many as git's short commit names, unique among the models one
+# machine holds.
+MODEL_ID_DIGITS = 12
+
+
+def model_id(checkpoint_path) -> str:
+    """A short name of the weights the node runs, for its statuses: the sha256 prefix of the
+    exported .npz (the node reads that file, not the .pt)."""
+    digest = hashlib.sha256(weights_path(checkpoint_path).read_bytes()).hexdigest()
+    return digest[:MODEL_ID_DIGITS]
 
 
 def save(path, w_in, w_out, seeds, best_seed, stage, lower, upper, action_words, object_words, lexicon_sha256):

@@ -8,14 +8,17 @@ step, compared by DTW with the trained ones when the command is done.
 """
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from grounding_lab import dtw, numpy_net
 from grounding_lab.data import STEPS, normalisation_range, one_hot
-from grounding_lab.numpy_net import CheckpointError  # noqa: F401  (the node reports it)
+from grounding_lab.numpy_net import (  # noqa: F401  (statuses name the model)
+    MODEL_ID_DIGITS,
+    CheckpointError,  # noqa: F401  (the node reports it)
+    model_id,
+)
 from icub_sim.features import SIZE_INDEX
 
 from .verbal_command import VerbalCommand
@@ -48,16 +51,6 @@ class Execution:
         return GRIP_FOR_SIZE[bool(self.features[SIZE_INDEX] >= 0.5)]
 
 
-# Hex digits of a model's id: as many as git's short commit names, unique among the models one
-# machine holds.
-MODEL_ID_DIGITS = 12
-
-
-def model_id(checkpoint_path) -> str:
-    """A short name of the weights the node runs, for its statuses: the sha256 prefix of the
-    exported .npz (the node reads that file, not the .pt)."""
-    digest = hashlib.sha256(numpy_net.weights_path(checkpoint_path).read_bytes()).hexdigest()
-    return digest[:MODEL_ID_DIGITS]
 
 
 class LiveNetwork:

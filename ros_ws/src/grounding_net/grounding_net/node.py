@@ -135,6 +135,9 @@ class GroundingNode(Node):
         outcome = self.model_watch.poll()
         if isinstance(outcome, Swapped):
             self.runner.swap(outcome.live)
+            # Not a command's status (no "command"): who replaced the model learns it runs.
+            self.status_publisher.publish(String(data=json.dumps(
+                {'state': 'model', 'model': outcome.live.model, 'stamp': self._now()})))
             self.get_logger().info(f'model {outcome.live.model} loaded from {self.model_watch.checkpoint}: '
                                    'the next command runs on it')
         elif isinstance(outcome, Refused):

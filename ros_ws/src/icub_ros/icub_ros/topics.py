@@ -22,6 +22,10 @@ DETECTOR_STATUS = 'object_detector/status'
 COMMAND = 'grounding/command'
 WORDS = 'grounding/words'
 STATUS = 'grounding/status'
+# The teaching node's (word_teacher, started by run_graph.sh --teach): not in GRAPH_TOPICS,
+# which holds the topics every graph has.
+TEACH = 'grounding/teach'          # std_msgs/String: a teach request (JSON, word_teacher.request)
+TEACHING = 'grounding/teaching'    # std_msgs/String: the lesson's progress and outcome (JSON)
 
 _TYPES = {
     CLOCK: 'rosgraph_msgs/msg/Clock',
