@@ -22,6 +22,9 @@
 #                    with config/real_icub.yaml; ROS_AUTOMATIC_DISCOVERY_RANGE is left as the user
 #                    set it (the robot is on another host); docs/real_icub.md
 #   scripts/run_graph.sh --robot real [--params-file lab.yaml]
+#   --teach          also word_teacher: words taught live with scripts/teach.sh go into a working
+#                    copy of the model under ICUB_TEACH_DIR (default ~/.local/share/icub_grounding/
+#                    taught/); the next --teach starts from it, taught words and all (docs/teaching.md)
 # Environment: GRAPH_LOG_DIR (logs, default out/logs), GRAPH_READY_FILE (touched once up).
 # The bridge and the network run at real-time priority (SCHED_FIFO 40) where the machine permits
 # it, on one machine (LOCALHOST discovery); ICUB_ROS_REALTIME_PRIORITY=N picks another, 0 none.

@@ -15,7 +15,6 @@ from std_msgs.msg import String
 from icub_graph.client import GraphClient
 from icub_graph.launch import GraphConfig
 from icub_graph.supervisor import Supervisor
-from icub_ros.graph import NODES
 from icub_ros.qos import COMMAND as RELIABLE
 from icub_ros.qos import SENSOR_SUBSCRIBER
 from icub_ros.qos import STATUS as STATUS_QOS
@@ -34,9 +33,10 @@ class LiveGraph:
     `say()` sends a command and returns its statuses."""
 
     def __init__(self, env: dict, checkpoint: Path, log_dir: Path, namespace: str = '', extra_args=None,
-                 model_params: str | Path = ''):
+                 model_params: str | Path = '', teach: bool = False):
         config = GraphConfig(checkpoint=str(checkpoint), model_params=model_params, namespace=namespace,
-                             extra=extra_args or {})
+                             extra=extra_args or {}, teach=teach)
+        self.nodes = config.nodes()
         self.graph = Supervisor(config, env, log_dir, max_restarts=None, say=lambda line: None)
         self.graph.start()
         self.processes = list(self.graph.processes.values())
@@ -58,7 +58,7 @@ class LiveGraph:
         # Node names come before the nodes' own readers are discovered: wait for the readers
         # of the detector's features (network + this test) and of the joint states (detector,
         # tracker, network, this test), or the first command meets a network that saw nothing.
-        wired = lambda: (set(NODES) <= set(node.get_node_names()) and self.joints  # noqa: E731
+        wired = lambda: (set(self.nodes) <= set(node.get_node_names()) and self.joints  # noqa: E731
                          and node.count_subscribers(self.topic('object_detector/features')) >= 2
                          and node.count_subscribers(self.topic('icub/joint_states')) >= 4)
         if not wait_for(lambda: wired() and self.client.wait_ready(0), timeout):

@@ -28,6 +28,8 @@ from icub_ros.clients import subscribers_matched
 from .settle import ANY_TOOL, NO_TOOL, PlacementWatch
 
 FINAL_STATES = ('done', 'rejected', 'aborted')
+TEACH_FINAL_STATES = ('taught', 'undone', 'refused', 'failed')   # word_teacher's, on grounding/teaching
+TEACHER = 'word_teacher'
 PLACE_RESEND_S = 5.0   # a placement the bridge's reader missed (sent as it was matched) is sent again
 
 
@@ -54,6 +56,7 @@ class GraphClient:
             Float32MultiArray, topics.FEATURES, self._on_features, qos.LATEST)
         self.command_pub = self.node.create_publisher(String, topics.COMMAND, qos.COMMAND)
         self.place_pub = self.node.create_publisher(String, topics.PLACE, qos.COMMAND)
+        self._teach_pub = self._teaching = None   # made by the first teach()
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -183,6 +186,32 @@ class GraphClient:
     def say(self, text: str, timeout: float = 30.0) -> list[dict]:
         """Say `text`; its statuses up to the final one (the last is not final: unanswered)."""
         return self.wait_final(text, self.send(text), timeout)
+
+    # --- teach ------------------------------------------------------------------------------
+    def teach(self, request: dict, timeout: float = 120.0, on_status=None) -> dict | None:
+        """Send a teach request to word_teacher and follow grounding/teaching; its final status
+        (taught, undone, refused, failed), or None if none came within `timeout` s.
+        TimeoutError where no word_teacher listens."""
+        if self._teach_pub is None:
+            self._teach_pub = self.publisher(String, topics.TEACH, qos.COMMAND_QUEUE)
+            self._teaching = self.collect(String, topics.TEACHING, qos.STATUS_READER)
+        if not self.wait_for_subscriber(self._teach_pub, 15.0, node_name=TEACHER):
+            raise TimeoutError('no word_teacher on the graph after 15 s: start the graph with '
+                               'scripts/run_graph.sh --teach')
+        word = 'undo' if request.get('undo') else str(request.get('word', '')).strip().upper()
+        sent, seen = time.monotonic(), [0]
+        self._teach_pub.publish(String(data=json.dumps(request)))
+
+        def final():
+            with self._lock:
+                mine = [json.loads(m.data) for heard, m in self._teaching if heard >= sent]
+            mine = [s for s in mine if s.get('word') in (word, None)]
+            for status in mine[seen[0]:]:
+                if on_status is not None:
+                    on_status(status)
+            seen[0] = len(mine)
+            return next((s for s in mine if s.get('state') in TEACH_FINAL_STATES), None)
+        return wait_for(final, timeout)
 
     def close(self) -> None:
         self.executor.shutdown()

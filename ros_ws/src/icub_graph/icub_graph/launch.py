@@ -20,6 +20,8 @@ ROBOTS = ('sim', 'real')
 # --robot real: the adapter to yarp-devices-ros2 stands where the bridge stands, with its file.
 REAL_ADAPTER = 'icub_real_adapter'
 REAL_PARAMS_FILE = 'config/real_icub.yaml'
+# --teach: the teaching node, last (it needs the network's checkpoint in place).
+TEACHER = 'word_teacher'
 
 
 def executable(name: str) -> str:
@@ -42,6 +44,8 @@ class GraphConfig:
     namespace: str = ''                   # '/robot1': every node under it (__ns)
     extra: dict = field(default_factory=dict)   # node -> more ROS arguments, given last
     robot: str = 'sim'                    # 'real': icub_real_adapter in place of icub_bridge
+    teach: bool = False                   # word_teacher too, teaching `checkpoint` (run_graph.sh --teach)
+    dataset: str = ''                     # the model's data set, for word_teacher ('' the installed one)
 
     def check(self) -> None:
         """UsageError naming a bad setting (before anything starts)."""
@@ -61,7 +65,8 @@ class GraphConfig:
 
     def nodes(self) -> tuple[str, ...]:
         """The graph's nodes in start order: the robot's driver first."""
-        return NODES if self.robot == 'sim' else (REAL_ADAPTER,) + NODES[1:]
+        nodes = NODES if self.robot == 'sim' else (REAL_ADAPTER,) + NODES[1:]
+        return nodes + ((TEACHER,) if self.teach else ())
 
     @staticmethod
     def _check_yaml(kind: str, path) -> None:
@@ -102,10 +107,14 @@ class GraphConfig:
             args += ['-p', f'step_period:={period}']
             if self.checkpoint:
                 args += ['-p', f'checkpoint:={self.checkpoint}']
+        elif name == TEACHER:
+            args += ['-p', f'step_period:={period}', '-p', f'checkpoint:={self.checkpoint}']
+            if self.dataset:
+                args += ['-p', f'dataset:={self.dataset}']
         return args + list(self.extra.get(name, ()))
 
     def command(self, name: str) -> list[str]:
         return [executable(name), *self.arguments(name)]
 
 
-__all__ = ['NODES', 'GraphConfig', 'LOG_LEVELS', 'REAL_ADAPTER', 'ROBOTS', 'executable']
+__all__ = ['NODES', 'GraphConfig', 'LOG_LEVELS', 'REAL_ADAPTER', 'ROBOTS', 'TEACHER', 'executable']

@@ -4,7 +4,8 @@ The nodes (icub_ros.graph.NODES) start with config/graph.yaml, a model's params 
 user's on top (icub_graph.launch), and are supervised (icub_graph.supervisor). Ctrl-C or SIGTERM
 stops every node by its own PID (exit 0); a second one while stopping changes nothing. A node
 past its restarts stops the graph (exit 1). Environment: GRAPH_LOG_DIR (logs, default out/logs),
-GRAPH_READY_FILE (touched once up), GROUNDING_CHECKPOINT, GROUNDING_STEP_PERIOD.
+GRAPH_READY_FILE (touched once up), GROUNDING_CHECKPOINT, GROUNDING_STEP_PERIOD, ICUB_TEACH_DIR
+(--teach: where taught models live, default ~/.local/share/icub_grounding/taught).
 """
 from __future__ import annotations
 
@@ -44,6 +45,8 @@ def parse(argv):
     parser.add_argument('--sim-time', action='store_true', help="every node on the bridge's /clock")
     parser.add_argument('--robot', default='sim', help='sim (the bridge) or real (icub_real_adapter, '
                         'config/real_icub.yaml)')
+    parser.add_argument('--teach', action='store_true', help='also word_teacher: new words taught live '
+                        '(scripts/teach.sh) into a working copy of the model under ICUB_TEACH_DIR')
     args = parser.parse_args(argv)
     if args.max_restarts < 0:
         parser.error(f'--max-restarts needs a count, not {args.max_restarts}')
@@ -80,6 +83,26 @@ def wait_up(supervisor: Supervisor, stop: StopSignal) -> bool:
         rclpy.try_shutdown()
 
 
+def teaching_copy(checkpoint: Path, model) -> Path:
+    """The model lessons replace: a copy of `checkpoint` under the teaching folder, made the
+    first time; later runs start from it, with every word taught so far."""
+    from word_teacher import lesson
+    name = Path(model.params_file).stem if model.params_file else 'default'
+    working = teach_dir() / name / 'model.pt'
+    if lesson.prepare(working, checkpoint):
+        say(f'run_graph: teaching a copy of {checkpoint}')
+    else:
+        say(f'run_graph: teaching {working} (taught so far: {", ".join(lesson.taught_words(working)) or "none"}; '
+            'scripts/teach.sh --undo goes back a lesson)')
+    return working
+
+
+def teach_dir() -> Path:
+    """Where taught models live: ICUB_TEACH_DIR, else the user's data folder."""
+    base = os.environ.get('XDG_DATA_HOME') or Path.home() / '.local' / 'share'
+    return Path(os.environ.get('ICUB_TEACH_DIR') or Path(base) / 'icub_grounding' / 'taught')
+
+
 def _main(argv=None) -> int:
     args = parse(sys.argv[1:] if argv is None else argv)
     stop = StopSignal()   # before anything starts: a Ctrl-C during the start is a clean stop too
@@ -88,7 +111,10 @@ def _main(argv=None) -> int:
     config.check()
     model = model_for(args.model)
     checkpoint = ensure_checkpoint(args.checkpoint or model.checkpoint, model.dataset)
-    config = GraphConfig(**{**config.__dict__, 'checkpoint': str(checkpoint)})
+    if args.teach:
+        checkpoint = teaching_copy(checkpoint, model)
+    config = GraphConfig(**{**config.__dict__, 'checkpoint': str(checkpoint), 'teach': args.teach,
+                            'dataset': str(model.dataset)})
     say(f'run_graph: model {checkpoint}')
     log_dir = Path(os.environ.get('GRAPH_LOG_DIR') or paths.CHECKOUT / 'out' / 'logs')
     supervisor = Supervisor(config, dict(os.environ), log_dir, max_restarts=args.max_restarts, say=say)

@@ -125,7 +125,68 @@ def wait_graph(argv, ros_args=()) -> int:
     return 0
 
 
-COMMANDS = {'say': say, 'place': place, 'wait-graph': wait_graph}
+def teaching_line(status: dict) -> str:
+    """One readable line per word_teacher status."""
+    state, command = status.get('state'), status.get('command') or status.get('word') or ''
+    if state == 'demonstrating':
+        return f'demonstrating {command}: step {status.get("step")} of {status.get("steps")}'
+    if state == 'learning':
+        return (f'learning      {status.get("epochs")} of at most {status.get("max_epochs")} epochs '
+                f'(at most {status.get("eta_s")} s more at this rate)')
+    if state == 'taught':
+        converged = 'converged' if status.get('converged') else 'NOT converged (the epoch cap)'
+        abstract = f'{status.get("abstract")} {command.split()[-1]}' if command else ''
+        return (f'taught        {command} and {abstract}: {status.get("epochs")} epochs, {converged}, '
+                f'mse {status.get("mse", 0):.2g}, model {status.get("model")} running')
+    if state == 'undone':
+        taught = ', '.join(status.get('taught') or []) or 'none'
+        return f'undone        model {status.get("model")} running (taught: {taught})'
+    return f'{state:<13} {status.get("reason", "")}'
+
+
+def teach(argv, ros_args=()) -> int:
+    parser = Parser(prog='teach', description='Teach the running robot a new action word (word_teacher).')
+    parser.add_argument('word', nargs='?', help='the new action word, e.g. TAP')
+    parser.add_argument('tool', nargs='?', help='a tool of the lexicon it is done with, e.g. HAMMER')
+    parser.add_argument('--target', default='', help='the hand target x,y,z in metres (the lexicon\'s frame)')
+    parser.add_argument('--iterative', action='store_true', help='three cycles home -> target -> home, not one')
+    parser.add_argument('--abstract', default='', help='its abstract word (default: the lexicon\'s for the kind)')
+    parser.add_argument('--undo', action='store_true', help='go back to the model before the last lesson')
+    parser.add_argument('--timeout', type=float, default=180.0, help='seconds to wait for the lesson')
+    parser.add_argument('--json', action='store_true', help='print each status as its raw JSON line')
+    args = parser.parse_args(argv)
+    if args.undo:
+        if args.word or args.tool or args.target or args.abstract or args.iterative:
+            parser.error('--undo takes no word, tool or demonstration')
+        request = {'undo': True}
+    else:
+        if not (args.word and args.tool and args.target):
+            parser.error('give WORD TOOL --target X,Y,Z (or --undo)')
+        try:
+            target = [float(v) for v in args.target.split(',')]
+        except ValueError:
+            parser.error(f'--target needs three numbers x,y,z, not {args.target!r}')
+        request = {'word': args.word, 'tool': args.tool, 'target': target, 'iterative': args.iterative}
+        if args.abstract:
+            request['abstract'] = args.abstract
+    started = time.monotonic()
+    show = lambda status: print(json.dumps(status) if args.json else teaching_line(status), flush=True)  # noqa: E731
+    with command_line_client('teach', ros_args) as client:
+        try:
+            final = client.teach(request, args.timeout, show)
+        except TimeoutError as err:
+            print(f'teach: {err}', file=sys.stderr)
+            return 2
+    if final is None:
+        print(f'teach: no outcome within {args.timeout:.0f} s', file=sys.stderr)
+        return 2
+    if final['state'] in ('taught', 'undone'):
+        print(f'teach: {final["state"]} in {time.monotonic() - started:.1f} s')
+        return 0
+    return 1
+
+
+COMMANDS = {'say': say, 'place': place, 'wait-graph': wait_graph, 'teach': teach}
 
 
 def _main(argv=None) -> int:
@@ -133,7 +194,7 @@ def _main(argv=None) -> int:
     # ROS arguments (--ros-args -r __ns:=/robot ...) go to rclpy, the rest to argparse.
     plain = remove_ros_args(['user', *argv])[1:]
     if not plain or plain[0] not in COMMANDS:
-        raise UsageError(f'say, place or wait-graph, not {plain[0] if plain else "nothing"!r}')
+        raise UsageError(f'say, place, wait-graph or teach, not {plain[0] if plain else "nothing"!r}')
     return COMMANDS[plain[0]](plain[1:], argv)
 
 

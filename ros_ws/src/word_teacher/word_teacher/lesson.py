@@ -83,10 +83,16 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None) -> Learned:
     config = Config.from_dict(grown['config'])
     lower = np.asarray(blob['normalisation']['lower'], float)
     upper = np.asarray(blob['normalisation']['upper'], float)
-    patterns = build_patterns(dataset, stage_iv_sets(dataset, [word])['with_rehearsal'], config, lower, upper)
+    sets = stage_iv_sets(dataset, [word])
+    patterns = build_patterns(dataset, balanced(sets, word), config, lower, upper)
     last = grown['stages'][-1]
     dtype = getattr(torch, config.dtype)
     w_in, w_out = last['w_in'][k:k + 1].to(dtype), last['w_out'][k:k + 1].to(dtype)
+    # The stopping rule: the paper's error, or the rehearsed sequences' error before the lesson
+    # where that is lower: learn until the whole set is as good as the old commands were.
+    old = build_patterns(dataset, [s for s in sets['with_rehearsal'] if s['action'] != word], config, lower, upper)
+    before = float(train_networks(w_in, w_out, [old], None, config, max_epochs=1).mse_start[0])
+    threshold = min(config.mse_threshold, before)
     started, done = time.perf_counter(), [0]
 
     def on_chunk(epochs, _active):
@@ -95,16 +101,26 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None) -> Learned:
             rate = done[0] / max(time.perf_counter() - started, 1e-9)
             progress(done[0], config.max_epochs, (config.max_epochs - done[0]) / rate)
 
-    result = train_networks(w_in, w_out, [patterns], None, config, progress=on_chunk)
+    result = train_networks(w_in, w_out, [patterns], None, config, progress=on_chunk, mse_threshold=threshold)
     stages = [{'w_in': st['w_in'][k:k + 1], 'w_out': st['w_out'][k:k + 1]} for st in grown['stages']]
     stages.append({'w_in': result.w_in.to(last['w_in'].dtype), 'w_out': result.w_out.to(last['w_out'].dtype)})
     taught = list((grown.get('extra') or {}).get('taught', [])) + [word]
     out = dict(grown, stages=stages, seeds=[seed], best_seed=seed,
                extra=dict(grown.get('extra') or {}, taught=taught,
                           stage_iv={'epochs': int(result.epochs[0]), 'converged': bool(result.converged[0]),
-                                    'mse': float(result.mse_end[0])}))
+                                    'mse': float(result.mse_end[0]), 'mse_threshold': threshold}))
     return Learned(out, int(result.epochs[0]), bool(result.converged[0]), float(result.mse_end[0]),
                    time.perf_counter() - started)
+
+
+def balanced(sets: dict, word: str) -> list:
+    """Stage IV with rehearsal, the new word's sequences repeated to weigh as much as the old
+    ones: the stopping rule is the mean error over every sequence, which the 24 rehearsed ones
+    meet alone long before 2 new ones are learnt (unrepeated: stopped after 751 epochs with the
+    taught steps 0.15 rad off, teacher-forced)."""
+    taught = sets['without_rehearsal']
+    old = [s for s in sets['with_rehearsal'] if s['action'] != word]
+    return taught * max(1, len(old) // max(len(taught), 1)) + old
 
 
 def carried(checkpoint) -> Path:

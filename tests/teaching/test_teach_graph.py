@@ -1,0 +1,106 @@
+"""Teaching the live graph a word (word_teacher, run_graph.sh --teach): refused requests change
+nothing; a taught word is used at once, by the grounding node that never restarted; undo goes
+back; a teacher killed mid-lesson leaves the running model as it was."""
+import signal
+import time
+
+import pytest
+from livegraph import LiveGraph, default_checkpoint
+from rosgraph import ROOT, wait_for
+
+from grounding_lab import numpy_net
+from grounding_lab.data import load_dataset
+from word_teacher import lesson
+
+pytestmark = pytest.mark.graph
+FEATURES = load_dataset(ROOT / 'data' / 'dataset_v1.json')['features']
+TAP = {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03]}
+
+
+def files(checkpoint):
+    return {p.name: p.read_bytes() for p in checkpoint.parent.iterdir()}
+
+
+@pytest.fixture
+def graph(ros_env, ros_context, tmp_path):
+    checkpoint = tmp_path / 'taught' / 'model.pt'
+    lesson.prepare(checkpoint, default_checkpoint())
+    live = LiveGraph(ros_env, checkpoint, tmp_path / 'logs', teach=True)
+    live.checkpoint = checkpoint
+    try:
+        live.wait_until_up()
+        yield live
+    finally:
+        live.close()
+
+
+def teach(graph, request, timeout=120.0):
+    seen = []
+    final = graph.client.teach(request, timeout, seen.append)
+    assert final is not None, f'no outcome for {request}: {seen}\n' + graph.logs()
+    return final, seen
+
+
+def done_as(graph, command):
+    """The done status of `command`, the tool placed afresh first: a command moves the tool it
+    grasps, and the detector may then see another (the live tests' rule)."""
+    tool = command.split()[-1]
+    graph.place(tool, FEATURES[tool])
+    statuses = graph.say(command)
+    assert statuses[-1]['state'] == 'done', statuses
+    return statuses[-1]
+
+
+def test_a_word_taught_live_is_used_at_once_and_undo_takes_it_back(graph):
+    before = files(graph.checkpoint)
+    pid = graph.graph.pid_of('grounding_net')
+    graph.place('KNIFE', FEATURES['KNIFE'])
+    for request, reason in (({**TAP, 'word': 'CHOP'}, 'already a word'),
+                            ({**TAP, 'iterative': True}, '"USE HAMMER" already names HIT'),
+                            (TAP, 'HAMMER is not in view'),
+                            ({**TAP, 'target': [-0.7, 0.5, 0.4]}, 'out of reach')):
+        final, _ = teach(graph, request)
+        assert final['state'] == 'refused' and reason in final['reason'], final
+    assert files(graph.checkpoint) == before                     # a refusal changed nothing
+
+    graph.place('HAMMER', FEATURES['HAMMER'])
+    old = done_as(graph, 'USE HAMMER')
+    started = time.monotonic()
+    final, seen = teach(graph, TAP)
+    assert final['state'] == 'taught', (final, seen, graph.logs())
+    first_use = done_as(graph, 'TAP HAMMER')
+    to_first_use = time.monotonic() - started
+    assert [s['step'] for s in seen if s['state'] == 'demonstrating'] == list(range(13))
+    assert any(s['state'] == 'learning' for s in seen)
+    assert first_use['model'] == final['model'] != old['model']
+    assert first_use['nearest_action'] == 'TAP', first_use
+    assert done_as(graph, 'MAKE HAMMER')['nearest_action'] == 'TAP'
+    assert done_as(graph, 'USE HAMMER')['nearest_action'] == 'HIT'   # the old word as before
+    assert graph.graph.pid_of('grounding_net') == pid                  # no restart
+    print(f'teach -> first use: {to_first_use:.1f} s')
+
+    undone, _ = teach(graph, {'undo': True})
+    assert undone['state'] == 'undone' and undone['model'] == old['model'], undone
+    assert graph.say('TAP HAMMER')[-1]['state'] == 'rejected'
+    assert numpy_net.weights_path(graph.checkpoint).read_bytes() == before['model.npz']
+
+
+def test_a_teacher_killed_mid_lesson_leaves_the_old_model_serving(graph):
+    graph.place('HAMMER', FEATURES['HAMMER'])
+    before = files(graph.checkpoint)
+    old = done_as(graph, 'USE HAMMER')
+    teacher = graph.graph.processes['word_teacher']
+    phases = []
+
+    def kill_when_learning(status):
+        phases.append(status['state'])
+        if status['state'] == 'learning' and teacher.alive():
+            teacher.signal(signal.SIGKILL)
+    graph.client.teach(TAP, 20.0, kill_when_learning)   # no outcome: it died
+    assert wait_for(lambda: not teacher.alive(), 10) and 'learning' in phases, phases
+    assert files(graph.checkpoint).keys() - before.keys() <= {'model.tmp.pt', 'model.tmp.dataset.json',
+                                                             'model.tmp.npz'}
+    assert {n: b for n, b in files(graph.checkpoint).items() if n in before} == before
+    time.sleep(2.5)                                       # two polls of the grounding node
+    kept = done_as(graph, 'USE HAMMER')
+    assert kept['model'] == old['model'] and graph.say('TAP HAMMER')[-1]['state'] == 'rejected'
