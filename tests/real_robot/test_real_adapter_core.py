@@ -5,6 +5,10 @@ import math
 
 import pytest
 from fake_controlboard_nws import JOINTS, FakeBoard
+from yarp_control_msgs.msg import Position, PositionDirect
+
+from icub_graph.cli import UsageError
+from icub_graph.launch import REAL_ADAPTER, GraphConfig
 from icub_real_adapter.adapter import (
     COMMANDED,
     PUBLISHED,
@@ -15,10 +19,6 @@ from icub_real_adapter.adapter import (
     check_modes,
     check_reply,
 )
-from yarp_control_msgs.msg import Position, PositionDirect
-
-from icub_graph.cli import UsageError
-from icub_graph.launch import REAL_ADAPTER, GraphConfig
 from icub_ros.graph import NODES
 from icub_sim.joint_commands import RobotCommandError, urdf_limits
 from icub_sim.robot import ARM_JOINTS, DEFAULT_MODEL, NECK_JOINTS, TORSO_JOINTS

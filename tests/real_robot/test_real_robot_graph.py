@@ -11,7 +11,6 @@ import signal
 import time
 
 import pytest
-from icub_real_adapter.adapter import COMMANDED, SERVICES
 from livegraph import default_checkpoint
 from rosgraph import ROOT, VENV_BIN, NodeProcess, wait_for
 from sensor_msgs.msg import Image, JointState, TimeReference
@@ -20,6 +19,7 @@ from std_msgs.msg import String
 from icub_graph.client import GraphClient
 from icub_graph.launch import GraphConfig
 from icub_graph.supervisor import Supervisor
+from icub_real_adapter.adapter import COMMANDED, SERVICES
 from icub_recorder.episode_reader import Episode
 from icub_ros import qos
 from icub_ros.topics import CLOCK, GRAPH_TOPICS

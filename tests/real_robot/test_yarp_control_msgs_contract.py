@@ -5,9 +5,10 @@ topic and service names under the driver's msgs_name. Pure: no graph."""
 import math
 
 import pytest
-from icub_real_adapter import adapter
 from rosgraph import ROOT
 from rosidl_adapter.parser import parse_message_file, parse_service_file
+
+from icub_real_adapter import adapter
 
 SOURCE = ROOT / 'ros_ws' / 'interfaces' / 'yarp_control_msgs'
 REPLY = [('string', 'response', 'NOT_SPECIFIED'), ('string', 'opt_descr', None)]

@@ -1,16 +1,21 @@
 """Teaching the live graph a word (word_teacher, run_graph.sh --teach): refused requests change
 nothing; a taught word is used at once, by the grounding node that never restarted; undo goes
 back; a teacher killed mid-lesson leaves the running model as it was."""
+import json
 import signal
 import time
 
+import numpy as np
 import pytest
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT, wait_for
 
 from grounding_lab import numpy_net
+from grounding_lab.checkpoint import read
 from grounding_lab.data import load_dataset
 from word_teacher import lesson
+from word_teacher.demonstration import Recorded, plan
+from word_teacher.request import check_words, parse_request
 
 pytestmark = pytest.mark.graph
 FEATURES = load_dataset(ROOT / 'data' / 'dataset_v1.json')['features']
@@ -104,3 +109,26 @@ def test_a_teacher_killed_mid_lesson_leaves_the_old_model_serving(graph):
     time.sleep(2.5)                                       # two polls of the grounding node
     kept = done_as(graph, 'USE HAMMER')
     assert kept['model'] == old['model'] and graph.say('TAP HAMMER')[-1]['state'] == 'rejected'
+
+
+def test_a_taught_model_on_disk_starts_the_graph_later_with_its_words(ros_env, ros_context, tmp_path):
+    """What run_graph.sh --teach (or --checkpoint DIR/model.pt) starts from after a lesson: the
+    grown model with its data set beside it."""
+    checkpoint = tmp_path / 'taught' / 'model.pt'
+    lesson.prepare(checkpoint, default_checkpoint())
+    dataset = load_dataset(ROOT / 'data' / 'dataset_v1.json')
+    request = check_words(parse_request(json.dumps(TAP)), dataset['lexicon'])
+    blob = read(checkpoint)
+    shown = plan(request, dataset['lexicon'], blob['normalisation']['lower'], blob['normalisation']['upper'],
+                 'iCubGazeboV2_7')
+    recorded = Recorded(np.vstack([shown.home, shown.setpoints]), np.arange(13) * 0.3,
+                        np.array(FEATURES['HAMMER']))
+    grown = lesson.grown_dataset(dataset, shown, recorded)
+    lesson.install(checkpoint, lesson.learn(blob, grown, 'TAP', 'best'), grown)
+    graph = LiveGraph(ros_env, checkpoint, tmp_path / 'logs')
+    try:
+        graph.wait_until_up()
+        assert done_as(graph, 'TAP HAMMER')['nearest_action'] == 'TAP'
+        assert done_as(graph, 'USE KNIFE')['nearest_action'] == 'CHOP'
+    finally:
+        graph.close()

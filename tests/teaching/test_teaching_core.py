@@ -8,9 +8,6 @@ import numpy as np
 import pytest
 from livegraph import default_checkpoint
 from rosgraph import ROOT
-from word_teacher import lesson
-from word_teacher.demonstration import Demonstration, DemoTimes, Recorded, plan
-from word_teacher.request import TeachError, TeachRequest, UndoRequest, check_words, parse_request
 
 from grounding_lab import numpy_net
 from grounding_lab.checkpoint import read
@@ -18,6 +15,9 @@ from grounding_lab.data import load_dataset
 from grounding_net.swap import load_checked
 from icub_sim.features import FEATURE_COUNT
 from icub_sim.robot import ARM_JOINTS
+from word_teacher import lesson
+from word_teacher.demonstration import Demonstration, DemoTimes, Recorded, plan
+from word_teacher.request import TeachError, TeachRequest, UndoRequest, check_words, parse_request
 
 DATASET = load_dataset(ROOT / 'data' / 'dataset_v1.json')
 LEXICON = DATASET['lexicon']
@@ -210,3 +210,16 @@ def test_a_lesson_that_dies_while_writing_leaves_the_running_model_as_it_was(lea
     now = {p.name: p.read_bytes() for p in tmp_path.iterdir() if '.previous' not in p.name}
     assert now == before                                           # no .tmp left, nothing replaced
     shutil.rmtree(tmp_path)
+
+
+def test_run_graph_teaches_a_copy_made_the_first_time_and_kept_after(tmp_path, monkeypatch, capsys):
+    from icub_graph.model import default_model
+    from icub_graph.run import teaching_copy
+    monkeypatch.setenv('ICUB_TEACH_DIR', str(tmp_path))
+    working = teaching_copy(default_checkpoint(), default_model())
+    assert working == tmp_path / 'default' / 'model.pt'
+    assert working.read_bytes() == default_checkpoint().read_bytes()
+    numpy_net.weights_path(working).write_bytes(b'taught since')    # a lesson's model, say
+    assert teaching_copy(default_checkpoint(), default_model()) == working
+    assert numpy_net.weights_path(working).read_bytes() == b'taught since'
+    assert 'teaching a copy of' in capsys.readouterr().out

@@ -29,7 +29,7 @@ from icub_sim.robot import ARM_JOINTS
 
 from .live import CheckpointError, LiveNetwork
 from .runner import CommandRunner, Grasp, InputError, RunnerConfig, Setpoint, Status, Words
-from .swap import ModelWatch, Refused, Swapped, load_checked, model_identity
+from .swap import ModelWatch, Refused, Swapped, dataset_path, load_checked, model_identity
 
 NUMBERS = re.compile(r'[\d.]+')
 TICK_PERIOD_S = 0.02  # how often the runner is asked whether a step is due
@@ -66,7 +66,10 @@ class GroundingNode(Node):
         try:
             seed = 'best' if seed == 'best' else int(seed)
             data = load_dataset(dataset)
-            live = LiveNetwork.from_files(checkpoint, data, seed=seed)
+            if dataset_path(checkpoint).is_file():   # a grown model (taught words) carries its data set
+                live = load_checked(checkpoint, seed, data, len(ARM_JOINTS), FEATURE_COUNT)
+            else:
+                live = LiveNetwork.from_files(checkpoint, data, seed=seed)
         except (CheckpointError, DatasetError, ValueError) as err:
             raise StartupError(str(err)) from err
         self.get_logger().info(f'loaded {checkpoint} (seed {seed}, model {live.model}), dataset {dataset}')
