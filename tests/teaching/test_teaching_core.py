@@ -177,6 +177,8 @@ def test_learning_grows_the_units_keeps_one_seed_and_reports_progress(learned, b
     assert result.blob['seeds'] == [blob['best_seed']] and result.blob['extra']['taught'] == ['TAP']
     assert seen and result.epochs <= seen[-1][0] <= result.epochs + 50   # counted in chunks of 50
     assert seen[-1][1] == blob['config']['max_epochs']
+    errors = [p[3] for p in seen]
+    assert errors[-1] < errors[0] and errors[-1] == pytest.approx(result.mse, rel=0.05)
 
 
 def test_install_renames_a_model_the_grounding_node_takes_and_undo_brings_the_old_one_back(learned, tmp_path):

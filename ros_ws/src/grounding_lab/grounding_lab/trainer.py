@@ -84,10 +84,11 @@ def train_stage(w_in, w_out, patterns, config, noise_gen=None, progress=None, ma
 
 def train_networks(w_in, w_out, groups, group_of, config, noise_gen=None, progress=None, max_epochs=None,
                    curve_every=10, learning_rate=None, momentum=None, mse_threshold=None, motor_threshold=None,
-                   engine=None):
+                   engine=None, mse_progress=None):
     """Train S networks, network k on the patterns groups[group_of[k]] (group_of None: all on
     groups[0]). learning_rate, momentum, mse_threshold, motor_threshold: None (the config's),
-    a number or an (S,) array; motor_threshold < 0 means none. progress(epochs, active)."""
+    a number or an (S,) array; motor_threshold < 0 means none. progress(epochs, active);
+    mse_progress(mse): each network's latest error, where progress is called (fused engine)."""
     S = w_in.shape[0]
     group_of = np.zeros(S, int) if group_of is None else np.asarray(group_of, int)
     if group_of.shape != (S,) or group_of.min() < 0 or group_of.max() >= len(groups):
@@ -99,7 +100,8 @@ def train_networks(w_in, w_out, groups, group_of, config, noise_gen=None, progre
                  mse_threshold=_per_network(mse_threshold, config.mse_threshold, S),
                  motor_threshold=_per_network(motor_threshold, motor_default, S))
     if choose_engine(config, engine) == "fused":
-        return _train_fused(w_in, w_out, groups, group_of, config, progress, max_epochs, curve_every, hyper)
+        return _train_fused(w_in, w_out, groups, group_of, config, progress, max_epochs, curve_every, hyper,
+                            mse_progress)
     if len(groups) == 1:
         return _train_torch(w_in, w_out, groups[0], config, noise_gen, progress, max_epochs, curve_every, hyper)
     parts = {}      # the torch engine trains one group at a time
@@ -127,7 +129,8 @@ def _merge(parts, S):
     return StageResult(w_in, w_out, curve=curve, **out)
 
 
-def _train_fused(w_in, w_out, groups, group_of, config, progress, max_epochs, curve_every, hyper):
+def _train_fused(w_in, w_out, groups, group_of, config, progress, max_epochs, curve_every, hyper,
+                 mse_progress=None):
     dtype = w_in.dtype
     counts = [p.static.shape[0] for p in groups]
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
@@ -139,6 +142,8 @@ def _train_fused(w_in, w_out, groups, group_of, config, progress, max_epochs, cu
     chunk = 50 if progress is not None else max_epochs + 1
     while not batch.done:
         advanced = batch.run(chunk, config.num_threads)
+        if mse_progress is not None:   # the curve's row of the last epoch run
+            mse_progress(batch.curve[batch.last_epoch() // curve_every].copy())
         if progress is not None:
             progress(advanced, int(batch.active.sum()))
     rows = batch.last_epoch() // curve_every + 1

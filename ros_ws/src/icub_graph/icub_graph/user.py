@@ -131,8 +131,8 @@ def teaching_line(status: dict) -> str:
     if state == 'demonstrating':
         return f'demonstrating {command}: step {status.get("step")} of {status.get("steps")}'
     if state == 'learning':
-        return (f'learning      {status.get("epochs")} of at most {status.get("max_epochs")} epochs '
-                f'(at most {status.get("eta_s")} s more at this rate)')
+        return (f'learning      {status.get("epochs")} of at most {status.get("max_epochs")} epochs, error '
+                f'{status.get("mse", 0):.2g} (at most {status.get("eta_s")} s more at this rate)')
     if state == 'taught':
         converged = 'converged' if status.get('converged') else 'NOT converged (the epoch cap)'
         abstract = f'{status.get("abstract")} {command.split()[-1]}' if command else ''

@@ -8,7 +8,8 @@
    every old weight kept, the new ones documented there) and the seed the robot runs learns
    stage IV with rehearsal: the new sequences plus every old stage II and III one, on the
    trainer's fused engine, the checkpoint's own config and joint range. Progress goes to a
-   callback (epochs, error, seconds left at the present rate if it runs to the epoch cap).
+   callback (epochs, the epoch cap, seconds left at the present rate if it runs to the cap, the
+   error).
 3. `install`: the grown model is written beside the running one and renamed over it, data set
    first, weights last (grounding_net.swap takes a model when its .npz is renamed over; a
    write in place is never read), after the files it replaces are kept for `undo`.
@@ -93,15 +94,19 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None) -> Learned:
     old = build_patterns(dataset, [s for s in sets['with_rehearsal'] if s['action'] != word], config, lower, upper)
     before = float(train_networks(w_in, w_out, [old], None, config, max_epochs=1).mse_start[0])
     threshold = min(config.mse_threshold, before)
-    started, done = time.perf_counter(), [0]
+    started, done, error = time.perf_counter(), [0], [before]
 
     def on_chunk(epochs, _active):
         done[0] += epochs
         if progress is not None:
             rate = done[0] / max(time.perf_counter() - started, 1e-9)
-            progress(done[0], config.max_epochs, (config.max_epochs - done[0]) / rate)
+            progress(done[0], config.max_epochs, (config.max_epochs - done[0]) / rate, error[0])
 
-    result = train_networks(w_in, w_out, [patterns], None, config, progress=on_chunk, mse_threshold=threshold)
+    def on_error(mse):
+        error[0] = float(mse[0])
+
+    result = train_networks(w_in, w_out, [patterns], None, config, progress=on_chunk, mse_threshold=threshold,
+                            mse_progress=on_error)
     stages = [{'w_in': st['w_in'][k:k + 1], 'w_out': st['w_out'][k:k + 1]} for st in grown['stages']]
     stages.append({'w_in': result.w_in.to(last['w_in'].dtype), 'w_out': result.w_out.to(last['w_out'].dtype)})
     taught = list((grown.get('extra') or {}).get('taught', [])) + [word]

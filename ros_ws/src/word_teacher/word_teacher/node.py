@@ -159,10 +159,11 @@ class WordTeacher(Node):
         grown = lesson.grown_dataset(dataset, demo_plan, recorded)
         last = [0.0]
 
-        def progress(epochs, max_epochs, eta_s):
+        def progress(epochs, max_epochs, eta_s, mse):
             if time.monotonic() - last[0] >= 0.5:   # a few lines a second, not one per chunk
                 last[0] = time.monotonic()
-                self.publish(state='learning', word=word, epochs=epochs, max_epochs=max_epochs, eta_s=round(eta_s, 1))
+                self.publish(state='learning', word=word, epochs=epochs, max_epochs=max_epochs, eta_s=round(eta_s, 1),
+                             mse=mse)
         learned = lesson.learn(blob, grown, word, self.seed, progress)
         lesson.install(self.checkpoint, learned, grown)
         self.await_model(model_id(self.checkpoint), dict(
