@@ -1,4 +1,4 @@
-"""The viewer's pure parts, without a graph: request checks, mailboxes, views."""
+"""The viewer's pure parts, without a graph: request checks, mailboxes, views, the lesson panel."""
 import asyncio
 import json
 
@@ -11,6 +11,7 @@ from icub_viewer.protocol import ClientMessageError, parse_client_message
 from icub_viewer.views import (
     PLOTTED_JOINTS,
     JointSampler,
+    LessonView,
     PictureOverlays,
     RateGate,
     StatusLog,
@@ -47,8 +48,58 @@ def test_well_formed_requests_are_accepted(raw, kind, text):
     (json.dumps({'type': 'command', 'text': 'A' * 201}), 'too long (at most 200)'),
     ('x' * 3000, 'message of 3000 characters is too long'),
     ('{"type": "tool", "tool": "SPOON"}', "unknown tool 'SPOON'; known tools: KNIFE, HAMMER, NONE"),
+    ('{"type": ["command"], "text": "USE KNIFE"}', "unknown message type ['command']"),
+    ('[' * 1500, 'nested too deep'),
 ])
 def test_malformed_requests_are_refused_with_a_reason(raw, fragment):
+    with pytest.raises(ClientMessageError) as err:
+        parse_client_message(raw, TOOLS)
+    assert fragment in str(err.value)
+
+
+def teach(**fields) -> str:
+    message = {'type': 'teach', 'word': 'tap', 'tool': 'hammer', 'target': [-0.26, 0.14, 0.03], **fields}
+    return json.dumps({k: v for k, v in message.items() if v is not OMIT})
+
+
+OMIT = object()
+
+
+@pytest.mark.parametrize('raw, request_json', [
+    (teach(), {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03], 'iterative': False}),
+    (teach(iterative=True, abstract=' make ', target=[0, 1, -2]),
+     {'word': 'TAP', 'tool': 'HAMMER', 'target': [0.0, 1.0, -2.0], 'iterative': True, 'abstract': 'MAKE'}),
+    (teach(abstract=''), {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03], 'iterative': False}),
+    (teach(abstract=None), {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03], 'iterative': False}),
+    ('{"type": "undo"}', {'undo': True}),
+])
+def test_a_teach_or_undo_message_becomes_word_teachers_request(raw, request_json):
+    request = parse_client_message(raw, TOOLS)
+    assert request.kind == json.loads(raw)['type']
+    assert json.loads(request.text) == request_json
+
+
+@pytest.mark.parametrize('raw, fragment', [
+    (teach(word='  '), '"word" is empty'),
+    (teach(word=None), '"word" must be a string, got NoneType'),
+    (teach(word=OMIT), '"word" must be a string'),
+    (teach(tool='NONE'), "unknown tool 'NONE'; known tools: KNIFE, HAMMER"),  # no lesson without a tool
+    (teach(tool='SPOON'), "unknown tool 'SPOON'"),
+    (teach(target=[0.1, 0.2]), '"target" must be three finite numbers'),
+    (teach(target=[0.1, '0.2', 0.3]), '"target" must be three finite numbers'),
+    (teach(target=[0.1, True, 0.3]), '"target" must be three finite numbers'),
+    (teach(target='0.1 0.2 0.3'), '"target" must be three finite numbers'),
+    (teach(target=OMIT), '"target" must be three finite numbers'),
+    (teach().replace('0.14', 'NaN'), '"target" must be three finite numbers'),
+    (teach().replace('0.14', '1e999'), '"target" must be three finite numbers'),
+    (teach().replace('0.14', '9' * 400), '"target" must be three finite numbers'),
+    (teach(iterative='yes'), '"iterative" must be true or false, got str'),
+    (teach(abstract=5), '"abstract" must be a string, got int'),
+    (teach(word='TAP\nIT'), 'control characters'),
+    (teach(undo=True), 'unexpected fields undo in this teach message'),
+    ('{"type": "undo", "word": "TAP"}', 'unexpected fields word in this undo message'),
+])
+def test_a_malformed_teach_message_is_refused_with_a_reason(raw, fragment):
     with pytest.raises(ClientMessageError) as err:
         parse_client_message(raw, TOOLS)
     assert fragment in str(err.value)
@@ -192,3 +243,50 @@ def test_a_rate_gate_lets_a_slower_stream_through_and_does_not_burst_after_a_pau
     gate = RateGate(8.0)
     assert all(gate.due(t) for t in np.arange(0.0, 2.0, 0.2))  # 5 Hz: every one
     assert gate.due(10.0) and not gate.due(10.01) and not gate.due(10.1) and gate.due(10.13)
+
+
+def test_a_lesson_reads_as_one_line_with_its_progress():
+    lesson = LessonView()
+    seen = [lesson.view(status) for status in (
+        {'state': 'demonstrating', 'word': 'TAP', 'command': 'TAP HAMMER', 'abstract': 'MAKE', 'step': 0, 'steps': 12},
+        {'state': 'demonstrating', 'word': 'TAP', 'step': 4, 'steps': 12},  # no command: the first one's
+        {'state': 'learning', 'word': 'TAP', 'epochs': 350, 'max_epochs': 10000, 'eta_s': 2.7},
+        {'state': 'taught', 'word': 'TAP', 'command': 'TAP HAMMER', 'abstract': 'MAKE', 'epochs': 900,
+         'converged': True, 'mse': 0.001, 'learn_s': 3.1, 'model': '34e75400e6d3'},
+        {'state': 'undone', 'word': 'undo', 'taught': [], 'model': '0123456789ab'},
+        {'state': 'refused', 'word': 'TAP', 'reason': 'HAMMER is not in view'},
+        {'state': 'failed', 'word': 'TAP', 'reason': 'RuntimeError: out of memory'},
+    )]
+    assert [view['line'] for view in seen] == [
+        'demonstrating TAP HAMMER: step 0 of 12',
+        'demonstrating TAP HAMMER: step 4 of 12',
+        'learning 350 of at most 10000 epochs (about 3 s left)',
+        'taught TAP HAMMER (model 34e75400e6d3)',
+        'undone the last lesson (taught words: none; model 0123456789ab)',
+        'refused: HAMMER is not in view',
+        'failed: RuntimeError: out of memory',
+    ]
+    assert [view['progress'] for view in seen[:3]] == [
+        {'value': 0, 'max': 12}, {'value': 4, 'max': 12}, {'value': 350, 'max': 10000}]
+    assert all(view['progress'] is None for view in seen[3:])
+    assert seen[0]['type'] == 'lesson' and seen[3]['state'] == 'taught'
+
+
+@pytest.mark.parametrize('status', [
+    {'state': 'demonstrating', 'word': 'TAP', 'step': 'four', 'steps': 12},
+    {'state': 'demonstrating', 'word': 'TAP', 'step': 4, 'steps': 0},
+    {'state': 'learning', 'word': 'TAP', 'epochs': 10 ** 400, 'max_epochs': True, 'eta_s': 'soon'},
+    {'state': 'learning', 'word': None},
+    {'word': ['odd'], 'command': 7},
+])
+def test_an_odd_teaching_status_still_reads_as_a_line_without_progress(status):
+    view = LessonView().view(status)
+    assert isinstance(view['line'], str) and view['progress'] is None
+    json.dumps(view)  # what the page gets
+
+
+def test_a_step_of_another_lesson_is_not_named_by_the_last_ones_command():
+    lesson = LessonView()
+    lesson.view({'state': 'taught', 'word': 'TAP', 'command': 'TAP HAMMER', 'model': 'x'})
+    assert lesson.view({'state': 'demonstrating', 'word': 'POKE', 'step': 1, 'steps': 12})['line'] == \
+        'demonstrating POKE: step 1 of 12'

@@ -1,19 +1,24 @@
 """The viewer node as a process, without the rest of the graph: its topics, parameters, errors."""
 import asyncio
+import json
 import re
 import socket
 import threading
+import time
 
 import aiohttp
 import pytest
 from rcl_interfaces.srv import DescribeParameters
 from rosgraph import NodeProcess, wait_for
+from std_msgs.msg import String
+
+from icub_ros import qos
 
 pytestmark = pytest.mark.graph
 PICTURES = {'/icub/camera/image_raw', '/object_detector/segmented'}
 SUBSCRIBED = {'/object_detector/target', '/object_detector/status', '/icub/joint_states',
-              '/icub/right_arm/command', '/icub/head/command', '/grounding/status'}
-PUBLISHED = {'/grounding/command', '/sim/object'}
+              '/icub/right_arm/command', '/icub/head/command', '/grounding/status', '/grounding/teaching'}
+PUBLISHED = {'/grounding/command', '/sim/object', '/grounding/teach'}
 
 
 def start(ros_env, tmp_path, *ros_args):
@@ -86,6 +91,62 @@ def test_the_pictures_are_subscribed_to_while_a_tab_is_open(ros_env, graph, tmp_
         assert wait_for(lambda: not PICTURES & subscribed(graph), 15), subscribed(graph)
     finally:
         viewer.stop()
+
+
+UNDO = '{"undo": true}'
+
+
+async def next_reply(ws) -> dict:
+    while True:
+        msg = await ws.receive(timeout=10)
+        if msg.type == aiohttp.WSMsgType.TEXT and json.loads(msg.data)['type'] == 'reply':
+            return json.loads(msg.data)
+
+
+async def undo_until_heard(ws, heard, timeout: float = 10.0) -> None:
+    """Send undo requests until one reaches `heard`: the viewer's writer has then matched the
+    test's reader (a volatile request sent before is lost, and discovery is not symmetric)."""
+    deadline = time.monotonic() + timeout
+    while not heard and time.monotonic() < deadline:
+        await ws.send_str('{"type": "undo"}')
+        assert (await next_reply(ws))['ok']
+        await asyncio.sleep(0.5)
+    assert heard, 'the viewer\'s grounding/teach writer never reached the test'
+
+
+async def send_from_a_tab(url: str, messages, heard) -> list[dict]:
+    """Each message (text) from one tab, once its requests reach `heard`; the viewer's replies."""
+    async with aiohttp.ClientSession() as session:
+        async with session.ws_connect(url.replace('http://', 'ws://') + 'ws') as ws:
+            await undo_until_heard(ws, heard)
+            replies = []
+            for message in messages:
+                await ws.send_str(message)
+                replies.append(await next_reply(ws))
+            return replies
+
+
+def test_a_teach_request_is_published_and_a_malformed_one_is_one_warning_line(ros_env, graph, tmp_path):
+    heard = graph.collect(String, '/grounding/teach', qos.COMMAND_QUEUE)
+    viewer = start(ros_env, tmp_path)
+    try:
+        url = re.search(r'viewer at (http://\S+/)', viewer.log()).group(1)
+        teach = '{"type": "teach", "word": "TAP", "tool": "HAMMER", "target": [-0.26, 0.14, 0.03]}'
+        bad_target = teach.replace('0.14', 'NaN')
+        replies = asyncio.run(send_from_a_tab(url, [bad_target, '[' * 1500, teach], heard))
+        assert [r['ok'] for r in replies] == [False, False, True]
+        requests = lambda: [msg.data for _, msg in heard if msg.data != UNDO]  # noqa: E731
+        assert wait_for(requests, 10), viewer.log()
+        assert requests() == [replies[2]['text']]
+        assert json.loads(replies[2]['text']) == {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03],
+                                                  'iterative': False}
+        assert viewer.alive()
+        log = viewer.log()
+        # Throttled (ThrottledWarnings): the second refusal came within the first one's period.
+        assert len(re.findall(r'WARN.*refused a message from a tab', log)) == 1, log
+        assert 'Traceback' not in log
+    finally:
+        assert viewer.stop() == 0, viewer.log()
 
 
 def test_every_parameter_is_described(ros_env, graph, tmp_path):

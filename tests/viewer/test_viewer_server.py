@@ -18,12 +18,12 @@ FRAME = b'\x00' + bytes(100_000)  # a camera frame the size of a big JPEG
 
 @pytest.fixture
 def server():
-    requests, logs = [], []
+    requests, logs, warnings = [], [], []
     viewer = ViewerServer('127.0.0.1', 0, TOOLS, requests.append, window_rows=50,
                           hello={'tools': list(TOOLS), 'arm_joints': [], 'head_joints': [], 'window_s': 10},
-                          log=logs.append, send_timeout=2.0)
+                          log=logs.append, send_timeout=2.0, warn=warnings.append)
     viewer.start()
-    viewer.requests, viewer.logs = requests, logs
+    viewer.requests, viewer.logs, viewer.warnings = requests, logs, warnings
     yield viewer
     viewer.stop()
 
@@ -134,6 +134,26 @@ def test_malformed_messages_get_a_reason_and_publish_nothing(server):
     assert 'not JSON' in reasons[0][1] and "unknown tool 'SPOON'" in reasons[1][1]
     assert 'binary messages are not accepted' in reasons[2][1]
     assert server.requests == []
+    assert server.warnings == [f'refused a message from a tab: {reason}' for _, reason in reasons]
+
+
+def test_a_teach_and_an_undo_request_are_answered_with_what_goes_to_word_teacher(server):
+    teach = {'type': 'teach', 'word': 'tap', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03], 'iterative': False}
+    async def scenario():
+        async with aiohttp.ClientSession() as session:
+            ws = await session.ws_connect(ws_url(server))
+            replies = []
+            for message in (teach, {'type': 'undo'}, {**teach, 'target': [0, 0]}):
+                await ws.send_str(json.dumps(message))
+                replies.append((await receive_until(ws, lambda m: isinstance(m, dict) and m['type'] == 'reply'))[-1])
+            await ws.close()
+            return replies
+    replies = asyncio.run(scenario())
+    request = {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03], 'iterative': False}
+    assert [(r['kind'], json.loads(r['text'])) for r in replies[:2]] == [('teach', request), ('undo', {'undo': True})]
+    assert [(r.kind, json.loads(r.text)) for r in server.requests] == [('teach', request), ('undo', {'undo': True})]
+    assert not replies[2]['ok'] and '"target" must be three finite numbers' in replies[2]['reason']
+    assert len(server.warnings) == 1
 
 
 def test_a_flood_of_requests_is_cut_to_the_budget(server):

@@ -1,12 +1,12 @@
 """icub_viewer: the robot's streams on one local web page, and a command box that talks back.
 
 Subscribes to the camera and the detector's segmentation (while a tab is open), the
-detector's target and status, the joint states, the arm and head commands and
-/grounding/status; serves the page on `host`:`port`
+detector's target and status, the joint states, the arm and head commands,
+/grounding/status and word_teacher's /grounding/teaching; serves the page on `host`:`port`
 (127.0.0.1 unless the user names another address; port 0 picks a free one) and pushes
 JPEG frames and JSON over a WebSocket. What a tab sends is checked (protocol.py) and
-published on /grounding/command or /sim/object. Topic names are relative, so namespaces and
-remapping (`--ros-args -r icub/joint_states:=...`) apply.
+published on /grounding/command, /sim/object or /grounding/teach. Topic names are relative,
+so namespaces and remapping (`--ros-args -r icub/joint_states:=...`) apply.
 """
 from __future__ import annotations
 
@@ -21,19 +21,20 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from icub_ros import params, paths, qos
+from icub_ros import params, paths, qos, topics
 from icub_ros.images import ImageConversionError, image_to_rgb
 from icub_ros.node_main import StartupError, main_for
 from icub_ros.stamps import stamp_seconds
 from icub_ros.throttle import ThrottledWarnings
 from icub_sim.lexicon import LexiconError, load_lexicon
 
-from .protocol import Request
+from .protocol import TEACH_KINDS, Request
 from .server import ServerStartError, ViewerServer
 from .views import (
     ARM_JOINTS,
     HEAD_JOINTS,
     JointSampler,
+    LessonView,
     PictureOverlays,
     RateGate,
     StatusLog,
@@ -85,11 +86,16 @@ class ViewerNode(Node):
         self.trained = self._trained(dataset)
         self.joints = JointSampler(plot_rate, window_s)
         self.statuses = StatusLog()
+        self.lesson = LessonView()
         self.heard = Counter()  # messages per stream since the last rates report
         self._warn = ThrottledWarnings(self.get_logger()).warn
 
         self.command_pub = self.create_publisher(String, 'grounding/command', qos.COMMAND)
         self.object_pub = self.create_publisher(String, 'sim/object', qos.COMMAND)
+        # word_teacher reads its requests keep-all, as the network reads commands.
+        self.teach_pub = self.create_publisher(String, topics.TEACH, qos.COMMAND_QUEUE)
+        self.publishers_by_kind = {'command': self.command_pub, 'tool': self.object_pub,
+                                   **{kind: self.teach_pub for kind in TEACH_KINDS}}
         try:
             tools = load_lexicon(lexicon_path or None).object_words
         except LexiconError as err:
@@ -98,7 +104,7 @@ class ViewerNode(Node):
             host, port, tools, self.on_request, window_rows=self.joints.window.maxlen,
             hello={'tools': list(tools), 'arm_joints': list(ARM_JOINTS), 'head_joints': list(HEAD_JOINTS),
                    'window_s': window_s},
-            log=self.get_logger().info)
+            log=self.get_logger().info, warn=lambda line: self._warn('tab', line))
         url = self.server.start()
 
         sensor, command = qos.SENSOR_SUBSCRIBER, qos.COMMAND
@@ -113,6 +119,7 @@ class ViewerNode(Node):
         self.create_subscription(JointState, 'icub/right_arm/command', self.on_command_sent, command)
         self.create_subscription(JointState, 'icub/head/command', self.on_command_sent, command)
         self.create_subscription(String, 'grounding/status', self.on_status, qos.STATUS)
+        self.create_subscription(String, topics.TEACHING, self.on_teaching, qos.STATUS)
         self.rates_period = 2.0
         self.create_timer(self.rates_period, self.report_rates)
         if host not in LOOPBACK:
@@ -217,6 +224,11 @@ class ViewerNode(Node):
         if trajectory is not None:
             self.server.offer_json('trajectory', trajectory)
 
+    def on_teaching(self, msg: String) -> None:
+        status = self._json(msg, topics.TEACHING)
+        if status is not None:
+            self.server.offer_json('lesson', self.lesson.view(status))
+
     def on_joint_states(self, msg: JointState) -> None:
         self.heard['joint_states_hz'] += 1
         row = self.joints.measure(stamp_seconds(msg.header.stamp), msg.name, msg.position)
@@ -236,8 +248,7 @@ class ViewerNode(Node):
 
     # --- requests from a tab (the server's thread; rclpy publishers are thread-safe) ----
     def on_request(self, request: Request) -> None:
-        publisher = self.command_pub if request.kind == 'command' else self.object_pub
-        publisher.publish(String(data=request.text))
+        self.publishers_by_kind[request.kind].publish(String(data=request.text))
         self.get_logger().info(f'tab: {request.kind} {request.text!r}')
 
     def destroy_node(self):

@@ -5,7 +5,8 @@ loop (call_soon_threadsafe), so no tab, slow or gone, can hold up a ROS callback
 offer_row only appends to a queue that the loop hands over every ROWS_PERIOD_S. Each tab
 has one sender task that takes its mailbox (hub.py) and writes it out; a tab whose socket
 accepts nothing for `send_timeout` seconds is closed. Requests from a tab (protocol.py) are
-answered in order with a reply that says what was published or why nothing was.
+answered in order with a reply that says what was published or why nothing was; a refused one
+is also a line for `warn`.
 """
 from __future__ import annotations
 
@@ -58,11 +59,13 @@ def json_text(value: dict) -> str:
 class ViewerServer:
     def __init__(self, host: str, port: int, tools, on_request: Callable[[Request], None],
                  window_rows: int, hello: dict, log: Callable[[str], None] = print,
-                 send_timeout: float = 5.0, requests_per_s: float = 5.0):
+                 send_timeout: float = 5.0, requests_per_s: float = 5.0,
+                 warn: Callable[[str], None] | None = None):
         self.host, self.port = host, int(port)
         self.tools = tuple(tools)
         self.on_request = on_request
         self.log = log
+        self.warn = warn or log
         self.send_timeout = send_timeout
         self.requests_per_s = requests_per_s
         self.hub = Hub(window_rows)
@@ -213,6 +216,7 @@ class ViewerServer:
                 raise ClientMessageError(f'too many requests (at most {self.requests_per_s:g} a second)')
             self.on_request(request)
         except ClientMessageError as err:
+            self.warn(f'refused a message from a tab: {err}')
             return json.dumps({'type': 'reply', 'ok': False, 'reason': str(err)})
         return json.dumps({'type': 'reply', 'ok': True, 'kind': request.kind, 'text': request.text})
 

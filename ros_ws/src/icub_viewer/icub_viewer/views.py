@@ -15,9 +15,13 @@ import numpy as np
 
 from icub_sim.robot import ARM_JOINTS
 
+from .protocol import finite_number
+
 HEAD_JOINTS = ('neck_pitch', 'neck_yaw')  # the two the head tracker commands
 PLOTTED_JOINTS = ARM_JOINTS + HEAD_JOINTS
 MAX_OUTLINE_POINTS = 400
+# A lesson's progress: the field counted so far and the field it counts to, per state.
+PROGRESS_FIELDS = {'demonstrating': ('step', 'steps'), 'learning': ('epochs', 'max_epochs')}
 STATUS_FIELDS = ('state', 'command', 'stamp', 'words', 'grip', 'step', 'steps', 'reason',
                  'nearest_action', 'dtw_to_nearest', 'words_out')
 
@@ -204,3 +208,52 @@ def trajectory_view(status: dict, trained: dict[str, list]) -> dict | None:
     return {'type': 'trajectory', 'command': status.get('command', ''), 'nearest_action': nearest,
             'dtw_to_nearest': status.get('dtw_to_nearest'), 'joints': list(ARM_JOINTS),
             'executed': executed, 'trained': trained.get(nearest)}
+
+
+class LessonView:
+    """The latest /grounding/teaching status as the page's lesson panel draws it: one line,
+    and the progress of the demonstration (steps) or of the learning (epochs).
+
+    word_teacher names the command ("TAP HAMMER") only in a lesson's first status and its
+    last: the view keeps the latest lesson's, so each step's line can name it too (one lesson
+    runs at a time).
+    """
+
+    def __init__(self):
+        self.lesson: tuple[object, str] | None = None  # (word, command)
+
+    def view(self, status: dict) -> dict:
+        if isinstance(status.get('command'), str):
+            self.lesson = (status.get('word'), status['command'])
+        return {'type': 'lesson', 'state': str(status.get('state')), 'line': self.line(status),
+                'progress': lesson_progress(status)}
+
+    def line(self, status: dict) -> str:
+        state, word = status.get('state'), status.get('word')
+        command = status.get('command') or (self.lesson[1] if self.lesson and self.lesson[0] == word else word)
+        if state == 'demonstrating':
+            return f'demonstrating {command}: step {status.get("step")} of {status.get("steps")}'
+        if state == 'learning':
+            eta = status.get('eta_s')
+            left = f' (about {round(eta)} s left)' if finite_number(eta) else ''
+            return f'learning {status.get("epochs")} of at most {status.get("max_epochs")} epochs{left}'
+        if state == 'taught':
+            return f'taught {command} (model {status.get("model")})'
+        if state == 'undone':
+            taught = status.get('taught')
+            words = ', '.join(map(str, taught)) if isinstance(taught, list) and taught else 'none'
+            return f'undone the last lesson (taught words: {words}; model {status.get("model")})'
+        if state in ('refused', 'failed'):
+            return f'{state}: {status.get("reason", "")}'
+        return str(state)
+
+
+def lesson_progress(status: dict) -> dict | None:
+    """{'value', 'max'} of a demonstrating or learning status with sound numbers, else None."""
+    fields = PROGRESS_FIELDS.get(status.get('state'))
+    if fields is None:
+        return None
+    done, total = status.get(fields[0]), status.get(fields[1])
+    if not (finite_number(done) and finite_number(total) and total > 0):
+        return None
+    return {'value': min(max(done, 0), total), 'max': total}

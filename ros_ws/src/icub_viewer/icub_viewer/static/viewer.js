@@ -16,6 +16,7 @@ const state = {
   jointCanvases: [],
   trajectoryCanvases: [],
   lastChecksum: -1,
+  pending: [],        // the types of the requests sent and not answered yet, oldest first
 };
 
 // --- pictures: decode only the newest; a frame that arrives while one decodes replaces
@@ -126,6 +127,7 @@ const handlers = {
     state.rows = [];  // a (re)connected tab gets the node's whole window next
     const picker = $('tool-picker');
     picker.replaceChildren(...[...m.tools, 'NONE'].map(name => new Option(name, name)));
+    $('teach-tool').replaceChildren(...m.tools.map(name => new Option(name, name)));
     const names = [...m.arm_joints, ...m.head_joints];
     const plots = $('joint-plots');
     plots.replaceChildren();
@@ -177,12 +179,56 @@ const handlers = {
       drawPlot(canvas, series, { title: `${name} (step)` });
     });
   },
+  // The node answers each request in order: a refusal does not say its kind, the queue does.
   reply(m) {
-    const reply = $('reply');
-    reply.className = m.ok ? 'small' : 'small error';
-    reply.textContent = m.ok ? (m.kind === 'tool' ? `placed ${m.text}` : `said ${quoted(m.text)}`) : `refused: ${m.reason}`;
+    const kind = state.pending.shift();
+    showReply(m.kind ?? kind, m.ok, m.ok ? sentText(m) : `refused: ${m.reason}`);
+  },
+  lesson(m) {
+    const now = $('lesson-now');
+    now.className = `headline ${m.state}`;
+    setText(now, m.line);
+    const bar = $('lesson-progress');
+    bar.hidden = !m.progress;
+    if (m.progress) { bar.max = m.progress.max; bar.value = m.progress.value; }
+    const unit = m.state === 'demonstrating' ? 'steps' : 'epochs';
+    setText($('lesson-count'), m.progress ? `${m.progress.value} of ${m.progress.max} ${unit}` : '');
   },
 };
+
+function sentText(m) {
+  switch (m.kind) {
+    case 'tool': return `placed ${m.text}`;
+    case 'teach': { const r = JSON.parse(m.text); return `asked to teach ${r.word} with the ${r.tool}`; }
+    case 'undo': return 'asked to undo the last lesson';
+    default: return `said ${quoted(m.text)}`;
+  }
+}
+
+// A teach or undo request's answer goes under the teach form, the others' under the command box.
+function showReply(kind, ok, text) {
+  const line = kind === 'teach' || kind === 'undo' ? $('teach-reply') : $('reply');
+  line.className = ok ? 'small' : 'small error';
+  line.textContent = text;
+}
+
+// --- the teach form: what the page can check it checks, so a typo is one line, not a request.
+function parseNumber(text) {
+  const trimmed = text.trim();
+  return trimmed === '' ? NaN : Number(trimmed);  // Number('') is 0: an empty box is no target
+}
+
+function teachMessage() {
+  const word = $('teach-word').value.trim();
+  if (!word) return { error: 'name the new word' };
+  const target = ['teach-x', 'teach-y', 'teach-z'].map(id => parseNumber($(id).value));
+  const bad = target.findIndex(v => !Number.isFinite(v));
+  if (bad >= 0) return { error: `target ${'xyz'[bad]} must be a number (metres)` };
+  const message = { type: 'teach', word, tool: $('teach-tool').value, target, iterative: $('teach-iterative').checked };
+  const abstract = $('teach-abstract').value.trim();
+  if (abstract) message.abstract = abstract;
+  return { message };
+}
 
 function drawJoints() {
   if (!state.hello || !state.rows.length) return;
@@ -207,9 +253,10 @@ function drawRates() {
 // --- the socket ----------------------------------------------------------------------------
 function send(message) {
   if (state.socket && state.socket.readyState === WebSocket.OPEN) {
+    state.pending.push(message.type);
     state.socket.send(JSON.stringify(message));
   } else {
-    handlers.reply({ ok: false, reason: 'not connected to the viewer' });
+    showReply(message.type, false, 'refused: not connected to the viewer');
   }
 }
 
@@ -217,6 +264,7 @@ function connect() {
   const socket = new WebSocket(`ws://${location.host}/ws`);
   socket.binaryType = 'arraybuffer';
   state.socket = socket;
+  state.pending = [];  // the old socket's requests are answered on it or not at all
   // 'live' only once the node's hello is in (handlers.hello): before it the tool picker and the
   // plots are still empty.
   socket.onopen = () => { $('connection').textContent = 'connected; waiting for the node'; };
@@ -242,6 +290,12 @@ $('tool-form').addEventListener('submit', event => {
   event.preventDefault();
   send({ type: 'tool', tool: $('tool-picker').value });
 });
+$('teach-form').addEventListener('submit', event => {
+  event.preventDefault();
+  const { message, error } = teachMessage();
+  if (error) showReply('teach', false, `not sent: ${error}`); else send(message);
+});
+$('teach-undo').addEventListener('click', () => send({ type: 'undo' }));
 setInterval(drawJoints, 200);
 setInterval(drawRates, 500);
 connect();
