@@ -6,8 +6,10 @@ import time
 import pytest
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT, NodeProcess, wait_for
+from std_msgs.msg import String
 
 from icub_graph.settle import PlacementWatch
+from icub_ros import qos
 
 pytestmark = pytest.mark.graph
 FEATURES = json.loads((ROOT / 'data' / 'dataset_v1.json').read_text())['features']
@@ -36,6 +38,7 @@ def viewer_url(live, ros_env, tmp_path_factory):
         assert found, 'the viewer logged no URL:\n' + viewer.log()
         yield found.group(1)
         assert viewer.alive(), viewer.log()  # no tab, slow, closed or malformed, took it down
+        assert 'Traceback' not in viewer.log()
     finally:
         viewer.stop()
 
@@ -180,3 +183,45 @@ def test_two_tabs_work_at_once_and_a_malformed_message_gets_a_reason(page, brows
     second.close()  # a tab closed mid-stream: the other goes on
     assert camera_rate(page, 2.0) >= page_floor(page)
     assert live.alive()
+
+
+def undo_until_heard(tab, requests, clicks: int = 20) -> None:
+    """Click Undo until an undo is heard: the viewer's writer then reaches the test's new reader
+    (a request sent before that is lost, as a volatile message is). No word_teacher runs here,
+    so an undo changes nothing."""
+    for _ in range(clicks):
+        tab.click('#teach-undo')
+        if wait_for(lambda: {'undo': True} in requests(), 0.5):
+            return
+    raise AssertionError(f'no undo reached grounding/teach after {clicks} clicks')
+
+
+def test_the_teach_form_sends_word_teachers_request_and_the_lesson_panel_follows(page, live):
+    heard = live.client.collect(String, live.topic('grounding/teach'), qos.COMMAND_QUEUE)
+    requests = lambda: [json.loads(msg.data) for _, msg in heard]  # noqa: E731
+    undo_until_heard(page, requests)
+    wait_for_text(page, '#teach-reply', 'asked to undo the last lesson', 5)
+    page.fill('#teach-word', 'tap')
+    page.select_option('#teach-tool', 'HAMMER')
+    for box, value in (('#teach-x', '-0.26'), ('#teach-y', 'left'), ('#teach-z', '0.03')):
+        page.fill(box, value)
+    page.click('#teach-form button[type=submit]')
+    wait_for_text(page, '#teach-reply', 'not sent: target y must be a number', 5)
+    page.fill('#teach-y', '0.14')
+    page.check('#teach-iterative')
+    page.fill('#teach-abstract', 'make')
+    page.click('#teach-form button[type=submit]')
+    wait_for_text(page, '#teach-reply', 'asked to teach TAP with the HAMMER', 5)
+    lessons = lambda: [r for r in requests() if r != {'undo': True}]  # noqa: E731
+    assert wait_for(lessons, 5)
+    assert lessons() == [  # the typo sent nothing
+        {'word': 'TAP', 'tool': 'HAMMER', 'target': [-0.26, 0.14, 0.03], 'iterative': True, 'abstract': 'MAKE'}]
+    # A lesson's statuses, as word_teacher words them: transient local, so heard however late.
+    teaching = live.client.publisher(String, live.topic('grounding/teaching'), qos.STATUS)
+    for status in ({'state': 'demonstrating', 'word': 'TAP', 'command': 'TAP HAMMER', 'abstract': 'MAKE',
+                    'step': 0, 'steps': 12},
+                   {'state': 'demonstrating', 'word': 'TAP', 'step': 4, 'steps': 12}):
+        teaching.publish(String(data=json.dumps({**status, 'stamp': time.time()})))
+    wait_for_text(page, '#lesson-now', 'demonstrating TAP HAMMER: step 4 of 12', 10)
+    assert page.eval_on_selector('#lesson-progress', 'bar => [bar.hidden, bar.value, bar.max]') == [False, 4, 12]
+    assert page.inner_text('#lesson-count') == '4 of 12 steps'
