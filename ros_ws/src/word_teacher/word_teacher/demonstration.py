@@ -1,6 +1,6 @@
 """Showing the robot a new action and recording it as the network will see it. Pure: no rclpy.
 
-`plan` turns a checked request into the arm's path: the lexicon's motor primitive for the new
+`Planner.plan` turns a checked request into the arm's path: the lexicon's motor primitive for the new
 action (home -> target -> home, once or three times, icub_sim.primitives) solved by the same
 IK as the data set's recording, sampled at the network's 12 steps. A target the hand cannot
 reach, or a path outside the joints' limits, is refused before the arm moves.
@@ -34,37 +34,63 @@ class DemoPlan:
     hand_positions: np.ndarray  # (STEPS + 1, 3) m: the planned hand path at the samples
 
 
-def plan(request: TeachRequest, lexicon: dict, lower, upper, model: str) -> DemoPlan:
-    """The checked request's path; TeachError if the lexicon rules, IK or the limits refuse it.
-    lower, upper: the model's joint normalisation range, which its outputs cannot leave."""
-    from icub_sim.kinematics import ArmKinematics, UnreachableError
-    from icub_sim.lexicon import LexiconError, parse_lexicon
-    from icub_sim.primitives import plan_joint_path, primitive_for, solve_home
-    from icub_sim.robot import ARM_JOINTS
-    from icub_sim.world import World
-    try:
-        grown = parse_lexicon(grown_lexicon(request, lexicon), '<taught lexicon>')
-    except LexiconError as err:
-        raise TeachError(str(err)) from None
-    world = World.create(grown, model, physics=False)
-    try:
-        home = solve_home(ArmKinematics(world.robot), grown)
-        kinematics = ArmKinematics(world.robot, rest=home.joints)
+class Planner:
+    """The kinematics world the paths are solved in and the home posture, made once: the first
+    lesson need not wait for the robot model to load and home to be solved (seconds)."""
+
+    def __init__(self, model: str):
+        self.model = model
+        self.world = self.home = None
+
+    def warm(self, lexicon) -> None:
+        from icub_sim.kinematics import ArmKinematics
+        from icub_sim.primitives import solve_home
+        from icub_sim.world import World
+        if self.world is None:
+            self.world = World.create(lexicon, self.model, physics=False)
+            # Home is the lexicon's, which a lesson never changes: solved once.
+            self.home = solve_home(ArmKinematics(self.world.robot), lexicon)
+
+    def plan(self, request: TeachRequest, lexicon: dict, lower, upper) -> DemoPlan:
+        """The checked request's path; TeachError if the lexicon rules, IK or the limits refuse
+        it. lower, upper: the model's joint normalisation range, which its outputs cannot leave."""
+        from icub_sim.kinematics import ArmKinematics, UnreachableError
+        from icub_sim.lexicon import LexiconError, parse_lexicon
+        from icub_sim.primitives import plan_joint_path, primitive_for
+        from icub_sim.robot import ARM_JOINTS
+        try:
+            grown = parse_lexicon(grown_lexicon(request, lexicon), '<taught lexicon>')
+        except LexiconError as err:
+            raise TeachError(str(err)) from None
+        self.warm(grown)
+        kinematics = ArmKinematics(self.world.robot, rest=self.home.joints)
         primitive = primitive_for(grown.action(request.word), grown)
         try:
-            path = plan_joint_path(kinematics, primitive, home)
+            path = plan_joint_path(kinematics, primitive, self.home)
         except UnreachableError as err:
             raise TeachError(str(err)) from None
         period = primitive.timing.control_period_s
         ticks = [round(k * primitive.duration_s / STEPS / period) for k in range(1, STEPS + 1)]
         setpoints = np.array([path.joints_at_tick(t) for t in ticks])
-        hand = np.array([kinematics.forward(q)[0] for q in [home.joints, *setpoints]])
-        limits = np.array([world.robot.limits(name) for name in ARM_JOINTS])
+        hand = np.array([kinematics.forward(q)[0] for q in [self.home.joints, *setpoints]])
+        limits = np.array([self.world.robot.limits(name) for name in ARM_JOINTS])
+        check_within(setpoints, limits[:, 0], limits[:, 1], 'its joint limits')
+        check_within(setpoints, lower, upper, "the model's joint range")
+        return DemoPlan(request, self.home.joints.copy(), setpoints, primitive.duration_s, hand)
+
+    def close(self) -> None:
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+
+
+def plan(request: TeachRequest, lexicon: dict, lower, upper, model: str) -> DemoPlan:
+    """One path with a planner of its own (Planner.plan)."""
+    planner = Planner(model)
+    try:
+        return planner.plan(request, lexicon, lower, upper)
     finally:
-        world.close()
-    check_within(setpoints, limits[:, 0], limits[:, 1], 'its joint limits')
-    check_within(setpoints, lower, upper, "the model's joint range")
-    return DemoPlan(request, home.joints.copy(), setpoints, primitive.duration_s, hand)
+        planner.close()
 
 
 def check_within(setpoints, lower, upper, what: str) -> None:

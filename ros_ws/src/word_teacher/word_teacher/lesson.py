@@ -63,9 +63,10 @@ class Learned:
     seconds: float
 
 
-def learn(blob: dict, dataset: dict, word: str, seed, progress=None) -> Learned:
+def learn(blob: dict, dataset: dict, word: str, seed, progress=None, rehearsal: bool = True) -> Learned:
     """The checkpoint `blob` (checkpoint.read) grown to `dataset` and stage IV learned by one
-    seed ('best' or a number) with rehearsal; the result holds that seed only."""
+    seed ('best' or a number), with rehearsal (or, the null, without: the new sequences alone);
+    the result holds that seed only."""
     import torch
 
     from grounding_lab.config import Config
@@ -85,7 +86,8 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None) -> Learned:
     lower = np.asarray(blob['normalisation']['lower'], float)
     upper = np.asarray(blob['normalisation']['upper'], float)
     sets = stage_iv_sets(dataset, [word])
-    patterns = build_patterns(dataset, balanced(sets, word), config, lower, upper)
+    taught = balanced(sets, word) if rehearsal else sets['without_rehearsal']
+    patterns = build_patterns(dataset, taught, config, lower, upper)
     last = grown['stages'][-1]
     dtype = getattr(torch, config.dtype)
     w_in, w_out = last['w_in'][k:k + 1].to(dtype), last['w_out'][k:k + 1].to(dtype)
@@ -112,7 +114,8 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None) -> Learned:
     taught = list((grown.get('extra') or {}).get('taught', [])) + [word]
     out = dict(grown, stages=stages, seeds=[seed], best_seed=seed,
                extra=dict(grown.get('extra') or {}, taught=taught,
-                          stage_iv={'epochs': int(result.epochs[0]), 'converged': bool(result.converged[0]),
+                          stage_iv={'rehearsal': rehearsal, 'epochs': int(result.epochs[0]),
+                                    'converged': bool(result.converged[0]),
                                     'mse': float(result.mse_end[0]), 'mse_threshold': threshold}))
     return Learned(out, int(result.epochs[0]), bool(result.converged[0]), float(result.mse_end[0]),
                    time.perf_counter() - started)

@@ -29,7 +29,7 @@ from icub_ros.params import declare
 from icub_sim.robot import ARM_JOINTS
 
 from . import lesson
-from .demonstration import Demonstration, DemoTimes, plan
+from .demonstration import Demonstration, DemoTimes, Planner
 from .request import TeachError, TeachRequest, UndoRequest, check_words, parse_request
 
 TICK_S = 0.02
@@ -53,6 +53,7 @@ class WordTeacher(Node):
         if not str(self.checkpoint) or not self.checkpoint.is_file():
             raise StartupError(f'no checkpoint to teach at {str(self.checkpoint)!r} (run_graph.sh --teach makes one)')
         self.lesson: str | None = None          # the word being taught (or 'undo'), None when idle
+        self.lesson_started = 0.0
         self.demo: Demonstration | None = None
         self.awaited_model: tuple | None = None  # (model id, status to publish, deadline)
         self.command_state: str | None = None
@@ -65,8 +66,22 @@ class WordTeacher(Node):
         self.create_subscription(Float32MultiArray, topics.FEATURES, self.on_features, qos.LATEST)
         self.create_subscription(String, topics.STATUS, self.on_status, qos.STATUS)
         self.create_timer(TICK_S, self.on_tick)
+        self.planner = Planner(self.model)
+        self.warm = threading.Thread(target=self.warm_up, daemon=True)
+        self.warm.start()
         self.get_logger().info(f'teaching {self.checkpoint} (taught so far: '
                                f'{", ".join(lesson.taught_words(self.checkpoint)) or "none"})')
+
+    def warm_up(self) -> None:
+        """What every lesson needs, loaded while the robot idles (torch and the trainer, the
+        robot's kinematics, home): a first lesson measured 55 s from request to its first step
+        without it."""
+        try:
+            from grounding_lab import checkpoint, patterns, trainer  # noqa: F401  (torch with them)
+            from icub_sim.lexicon import parse_lexicon
+            self.planner.warm(parse_lexicon(self.current_dataset()['lexicon'], '<running lexicon>'))
+        except Exception as err:  # noqa: BLE001 - a lesson would meet the same error and say it
+            self.get_logger().warning(f'warming up for lessons: {type(err).__name__}: {err}')
 
     # --- inputs ------------------------------------------------------------------------
     def on_joint_states(self, msg: JointState) -> None:
@@ -84,7 +99,8 @@ class WordTeacher(Node):
         except json.JSONDecodeError:
             return
         if status.get('state') == 'model' and self.awaited_model and status.get('model') == self.awaited_model[0]:
-            self.publish(**self.awaited_model[1])
+            # From the request heard to the grounding node running the new model.
+            self.publish(**self.awaited_model[1], lesson_s=round(time.monotonic() - self.lesson_started, 1))
             self.awaited_model, self.lesson = None, None
         elif status.get('command'):
             self.command_state = status.get('state')
@@ -99,7 +115,7 @@ class WordTeacher(Node):
             return self.refuse(word, f'a lesson is in progress ({self.lesson}): one at a time', busy=True)
         if self.command_state in BUSY_STATES:
             return self.refuse(word, 'the robot is carrying out a command: teach when it is done')
-        self.lesson = word
+        self.lesson, self.lesson_started = word, time.monotonic()
         self.start(self.undo if isinstance(request, UndoRequest) else lambda: self.prepare(request))
 
     # --- the lesson, step by step ------------------------------------------------------
@@ -121,8 +137,9 @@ class WordTeacher(Node):
         dataset = self.current_dataset()
         request = check_words(request, dataset['lexicon'])
         blob = read(self.checkpoint)
-        demo_plan = plan(request, dataset['lexicon'], blob['normalisation']['lower'],
-                         blob['normalisation']['upper'], self.model)
+        self.warm.join()
+        demo_plan = self.planner.plan(request, dataset['lexicon'], blob['normalisation']['lower'],
+                                      blob['normalisation']['upper'])
         self.pending = (dataset, blob)
         self.publish(state='demonstrating', word=request.word, command=request.command,
                      abstract=request.abstract, step=0, steps=len(demo_plan.setpoints))
