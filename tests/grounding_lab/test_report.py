@@ -25,16 +25,21 @@ def test_report_on_tiny_run(tiny_run):
     assert r["accuracy"]["after_III"]["closed_loop"]["among_all"] > 0.5
 
 
-def claims(share=0.5, native_mean=0.9899, verdict="agrees"):
-    return {"claims": [{"share": share, "perturbed": {"native": {"mean": native_mean}}, "verdict": verdict}]}
+def claims(share=0.5, native_mean=0.9899, verdict="agrees", native_verdict="agrees", fragile=False):
+    return {"claims": [{"share": share, "perturbed": {"native": {"mean": native_mean, "verdict": native_verdict}},
+                        "verdict": verdict, "fragile": fragile}]}
 
 
 def test_verify_holds_portable_figures_to_the_number_and_leaves_the_native_builds_out():
-    """The native build sums in another order on each CPU: its figures move, its verdicts may
-    not; the portable build's figures may not move by one bit."""
+    """The native build sums in another order on each CPU: its figures and the verdicts they
+    decide move; the portable build's figures may not move by one bit, and no other verdict or
+    fragile flag may change."""
     from grounding_lab.verify import compare
-    got = compare(claims(), claims(native_mean=0.5), exact=True)
-    assert got["differ"] == [] and got["figures"] == 1 and got["native"] == 1
+    got = compare(claims(), claims(native_mean=0.5, native_verdict="not shown"), exact=True)
+    assert got["differ"] == [] and got["verdicts_differ"] == [] and got["figures"] == 1
+    assert got["native"] == 1 and got["native_verdicts"] == 1 and got["native_verdicts_equal"] == 0
+    assert got["verdicts"] == 1
+    assert [d[0] for d in compare(claims(), claims(fragile=True), exact=True)["differ"]] == ["claims/0/fragile"]
     one_bit = compare(claims(), claims(share=math.nextafter(0.5, 1)), exact=True)
     assert [d[0] for d in one_bit["differ"]] == ["claims/0/share"]
     assert len(compare(claims(), claims(verdict="not shown"), exact=True)["verdicts_differ"]) == 1

@@ -6,8 +6,10 @@ exactly when both runs used the portable build on the same canonical data set, t
 reproduces to the number on every x86-64 CPU; otherwise within TOLERANCE (relative, with
 ABSOLUTE_FLOOR for figures near 0). The native-build perturbation's figures (perturbed/native)
 come from the -march=native -ffast-math build, which sums in another order on each CPU; training
-amplifies that, so with few seeds its intervals move by a fifth between CPUs. They are counted and
-not compared; their verdicts and fragile flags are. Verdicts must be equal in every case. Timings, the code
+amplifies that, so with few seeds its intervals move by a fifth between CPUs, and a verdict decided
+by those figures moves with them (at full size one native verdict went from "agrees" to "not shown",
+its worst p from 0.0027 to 0.0047, on a second AMD EPYC). Its figures and verdicts are counted and
+not compared; every other verdict, and every claim's fragile flag, must be equal. Timings, the code
 commit and the machine's folders are not figures and are not compared.
 
 Exit status 0: reproduced; 1: a figure or verdict differs; 2: a file is missing or unreadable.
@@ -61,16 +63,20 @@ def from_native_build(path):
 
 
 def compare(reference, candidate, exact):
-    """Counts of figures compared and of the native build's (not compared), differing figures
-    and differing verdicts, and the worst ones."""
+    """Counts of figures and verdicts compared and of the native build's (not compared),
+    differing figures and differing verdicts, and the worst ones."""
     ref, cand = dict(walk(reference)), dict(walk(candidate))
-    out = {"figures": 0, "native": 0, "differ": [], "verdicts": 0, "verdicts_differ": [], "missing": []}
+    out = {"figures": 0, "native": 0, "native_verdicts": 0, "native_verdicts_equal": 0, "differ": [], "verdicts": 0,
+           "verdicts_differ": [], "missing": []}
     for path, a in ref.items():
         if path not in cand:
             out["missing"].append("/".join(path))
             continue
         b = cand[path]
-        if path[-1] == "verdict":
+        if path[-1] == "verdict" and from_native_build(path):
+            out["native_verdicts"] += 1
+            out["native_verdicts_equal"] += a == b
+        elif path[-1] == "verdict":
             out["verdicts"] += 1
             if a != b:
                 out["verdicts_differ"].append(("/".join(path), a, b))
@@ -108,7 +114,8 @@ def main(argv=None):
         print(err, file=sys.stderr)
         return 2
     exact = exact_expected(*evidence)
-    total = {"figures": 0, "native": 0, "differ": [], "verdicts": 0, "verdicts_differ": [], "missing": []}
+    total = {"figures": 0, "native": 0, "native_verdicts": 0, "native_verdicts_equal": 0, "differ": [], "verdicts": 0,
+             "verdicts_differ": [], "missing": []}
     for name in FILES:
         if not (Path(a.reference) / name).is_file():
             continue
@@ -126,7 +133,8 @@ def main(argv=None):
         f"within {TOLERANCE:.0%} (relative, {ABSOLUTE_FLOOR} absolute floor)"
     ok = not (total["differ"] or total["verdicts_differ"] or total["missing"])
     print(f"verify: {total['figures'] - len(total['differ'])} of {total['figures']} figures {rule}, "
-          f"{total['native']} of the native build not compared (machine-dependent), "
+          f"{total['native']} figures and {total['native_verdicts']} verdicts of the native build not compared "
+          f"(machine-dependent; {total['native_verdicts_equal']} of those verdicts equal), "
           f"{total['verdicts'] - len(total['verdicts_differ'])} of {total['verdicts']} verdicts equal, "
           f"{len(total['missing'])} missing: " + ("REPRODUCED" if ok else "NOT REPRODUCED"))
     return 0 if ok else 1
