@@ -105,6 +105,7 @@ HOW = {
     'scripts/run_graph.sh': HELP,         # runs until Ctrl-C
     'scripts/place.sh': HELP,             # need a running graph
     'scripts/say.sh': HELP,
+    'scripts/teach.sh': HELP,
     'scripts/view.sh': HELP,
     'scripts/record.sh': HELP,
     'scripts/make_dataset.sh': HELP,      # writes data/ (its own tests: tests/dataset)
@@ -113,6 +114,7 @@ HOW = {
     'scripts/bench_train.sh': HELP,       # benchmarks: minutes each
     'scripts/bench_perception.sh': HELP,
     'scripts/bench_graph.sh': HELP,
+    'scripts/bench_teach.sh': HELP,
     'scripts/bench_bridge.py': HELP,
     'object_detector': HELP,              # a node: it would run until stopped
     'scripts/replay.sh': FULL,

@@ -10,7 +10,6 @@ import pytest
 from livegraph import LiveGraph, default_checkpoint
 from rosgraph import ROOT, wait_for
 
-from grounding_lab import numpy_net
 from grounding_lab.checkpoint import read
 from grounding_lab.data import load_dataset
 from word_teacher import lesson
@@ -84,10 +83,36 @@ def test_a_word_taught_live_is_used_at_once_and_undo_takes_it_back(graph):
     assert graph.graph.pid_of('grounding_net') == pid                  # no restart
     print(f'teach -> first use: {to_first_use:.1f} s')
 
+    # A second word, shown as a joint trajectory (what a user publishes) rather than a target.
+    graph.place('KNIFE', FEATURES['KNIFE'])
+    final = graph.client.teach({'word': 'WAVE', 'tool': 'KNIFE', 'trajectory': True}, 120.0,
+                                  trajectory=wave_trajectory())
+    assert final and final['state'] == 'taught', (final, graph.logs())
+    assert done_as(graph, 'WAVE KNIFE')['nearest_action'] == 'WAVE'
+    assert done_as(graph, 'TAP HAMMER')['nearest_action'] == 'TAP'
+
     undone, _ = teach(graph, {'undo': True})
-    assert undone['state'] == 'undone' and undone['model'] == old['model'], undone
-    assert graph.say('TAP HAMMER')[-1]['state'] == 'rejected'
-    assert numpy_net.weights_path(graph.checkpoint).read_bytes() == before['model.npz']
+    assert undone['state'] == 'undone' and undone['model'] == first_use['model'], undone
+    assert graph.say('WAVE KNIFE')[-1]['state'] == 'rejected'
+    again, _ = teach(graph, {'undo': True})
+    assert again['state'] == 'refused' and 'no earlier model' in again['reason'], again
+
+
+def wave_trajectory():
+    """A JointTrajectory through the path of a target no action has, one point a step."""
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from icub_sim.robot import ARM_JOINTS
+    lexicon = load_dataset(ROOT / 'data' / 'dataset_v1.json')['lexicon']
+    request = check_words(parse_request(json.dumps({**TAP, 'word': 'WAVE', 'tool': 'KNIFE',
+                                                    'target': [-0.23, 0.18, 0.07]})), lexicon)
+    shown = plan(request, lexicon, [-10.0] * 7, [10.0] * 7, 'iCubGazeboV2_7')
+    msg = JointTrajectory(joint_names=list(ARM_JOINTS))
+    for k, q in enumerate(shown.setpoints, start=1):
+        msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
+                                               time_from_start=Duration(sec=0, nanosec=k * 100_000_000)))
+    return msg
 
 
 def test_a_teacher_killed_mid_lesson_leaves_the_old_model_serving(graph):

@@ -225,3 +225,37 @@ def test_run_graph_teaches_a_copy_made_the_first_time_and_kept_after(tmp_path, m
     assert teaching_copy(default_checkpoint(), default_model()) == working
     assert numpy_net.weights_path(working).read_bytes() == b'taught since'
     assert 'teaching a copy of' in capsys.readouterr().out
+
+
+# --- a joint trajectory as the demonstration ------------------------------------------------------
+
+def test_a_trajectory_request_has_no_target_and_one_kind_of_demonstration_is_asked():
+    shown = parse_request(json.dumps({'word': 'wave', 'tool': 'knife', 'trajectory': True}))
+    assert shown.trajectory and shown.target is None
+    for both in ({**TAP, 'trajectory': True}, {'word': 'WAVE', 'tool': 'KNIFE'}):
+        with pytest.raises(TeachError, match='"target" .* or "trajectory": true, one of them'):
+            parse_request(json.dumps(both))
+
+
+def test_a_trajectory_is_sampled_at_the_steps_from_home_and_names_its_farthest_hand_position(blob, tap_plan):
+    from word_teacher.demonstration import Planner
+    n, names = blob['normalisation'], list(reversed(ARM_JOINTS))    # any joint order
+    request = check_words(parse_request(json.dumps({'word': 'WAVE', 'tool': 'KNIFE', 'trajectory': True})),
+                          LEXICON)
+    times = np.arange(1, 13) * 0.25                                # 12 points over 3 s, none at 0
+    positions = [list(reversed(q)) for q in tap_plan.setpoints]
+    planner = Planner(MODEL)
+    try:
+        shown = planner.from_trajectory(request, LEXICON, names, times, positions, n['lower'], n['upper'])
+        assert np.allclose(shown.setpoints, tap_plan.setpoints) and shown.duration_s == 3.0
+        assert np.linalg.norm(np.array(shown.request.target) - TAP['target']) < 0.01
+        bad = [([j for j in names if j != 'r_elbow'], times, positions, 'lacks the arm joint'),
+               (names, times[::-1], positions, 'must rise'),
+               (names, times[:1], positions[:1], 'at least 2 points'),
+               (names, times, [p[:3] for p in positions], 'a position for each'),
+               (names, times, [[9.0] * 7] * 12, 'leaves its joint limits')]
+        for names_, times_, positions_, why in bad:
+            with pytest.raises(TeachError, match=why):
+                planner.from_trajectory(request, LEXICON, names_, times_, positions_, n['lower'], n['upper'])
+    finally:
+        planner.close()

@@ -13,6 +13,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <!-- pip-installed by scripts/setup.sh: icub_sim, torch -->
   <test_depend>python3-pytest</test_depend>
 

@@ -188,9 +188,10 @@ class GraphClient:
         return self.wait_final(text, self.send(text), timeout)
 
     # --- teach ------------------------------------------------------------------------------
-    def teach(self, request: dict, timeout: float = 120.0, on_status=None) -> dict | None:
+    def teach(self, request: dict, timeout: float = 120.0, on_status=None, trajectory=None) -> dict | None:
         """Send a teach request to word_teacher and follow grounding/teaching; its final status
         (taught, undone, refused, failed), or None if none came within `timeout` s.
+        `trajectory` (a JointTrajectory) is published first, for a request with "trajectory".
         TimeoutError where no word_teacher listens."""
         if self._teach_pub is None:
             self._teach_pub = self.publisher(String, topics.TEACH, qos.COMMAND_QUEUE)
@@ -198,6 +199,13 @@ class GraphClient:
         if not self.wait_for_subscriber(self._teach_pub, 15.0, node_name=TEACHER):
             raise TimeoutError('no word_teacher on the graph after 15 s: start the graph with '
                                'scripts/run_graph.sh --teach')
+        if trajectory is not None:
+            from trajectory_msgs.msg import JointTrajectory
+            publisher = self.publisher(JointTrajectory, topics.TEACH_TRAJECTORY, qos.LATEST)
+            if not self.wait_for_subscriber(publisher, 15.0, node_name=TEACHER):
+                raise TimeoutError(f'word_teacher does not hear {topics.TEACH_TRAJECTORY} after 15 s')
+            publisher.publish(trajectory)
+            time.sleep(0.2)   # delivered before the request that refers to it
         word = 'undo' if request.get('undo') else str(request.get('word', '')).strip().upper()
         sent, seen = time.monotonic(), [0]
         self._teach_pub.publish(String(data=json.dumps(request)))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from pathlib import Path
 
 from rclpy.utilities import remove_ros_args
 from std_msgs.msg import String
@@ -144,36 +145,69 @@ def teaching_line(status: dict) -> str:
     return f'{state:<13} {status.get("reason", "")}'
 
 
+def hand_target(text: str) -> list[float]:
+    try:
+        target = [float(v) for v in text.split(',')]
+    except ValueError:
+        target = []
+    if len(target) != 3:
+        raise UsageError(f'--target needs three numbers x,y,z (metres), not {text!r}')
+    return target
+
+
+def joint_trajectory(path: str):
+    """A JSON file as a trajectory_msgs/JointTrajectory; UsageError (one line) for a bad one."""
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    try:
+        raw = json.loads(Path(path).read_text())
+        msg = JointTrajectory(joint_names=[str(n) for n in raw['joint_names']])
+        for point in raw['points']:
+            sec, nanosec = divmod(round(float(point['time_from_start']) * 1e9), 1_000_000_000)
+            msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in point['positions']],
+                                                   time_from_start=Duration(sec=sec, nanosec=nanosec)))
+    except OSError as err:
+        raise UsageError(f'--trajectory {path}: {err.strerror}') from None
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        raise UsageError(f'--trajectory {path} is not a trajectory file ({type(err).__name__}: {err}); '
+                         'see --help') from None
+    return msg
+
+
 def teach(argv, ros_args=()) -> int:
     parser = Parser(prog='teach', description='Teach the running robot a new action word (word_teacher).')
     parser.add_argument('word', nargs='?', help='the new action word, e.g. TAP')
     parser.add_argument('tool', nargs='?', help='a tool of the lexicon it is done with, e.g. HAMMER')
     parser.add_argument('--target', default='', help='the hand target x,y,z in metres (the lexicon\'s frame)')
+    parser.add_argument('--trajectory', default='', help='a JSON file {"joint_names": [...], "points": '
+                        '[{"positions": [...], "time_from_start": S}, ...]}: shown instead of a target')
     parser.add_argument('--iterative', action='store_true', help='three cycles home -> target -> home, not one')
     parser.add_argument('--abstract', default='', help='its abstract word (default: the lexicon\'s for the kind)')
     parser.add_argument('--undo', action='store_true', help='go back to the model before the last lesson')
     parser.add_argument('--timeout', type=float, default=180.0, help='seconds to wait for the lesson')
     parser.add_argument('--json', action='store_true', help='print each status as its raw JSON line')
     args = parser.parse_args(argv)
+    trajectory = None
     if args.undo:
-        if args.word or args.tool or args.target or args.abstract or args.iterative:
+        if args.word or args.tool or args.target or args.trajectory or args.abstract or args.iterative:
             parser.error('--undo takes no word, tool or demonstration')
         request = {'undo': True}
     else:
-        if not (args.word and args.tool and args.target):
-            parser.error('give WORD TOOL --target X,Y,Z (or --undo)')
-        try:
-            target = [float(v) for v in args.target.split(',')]
-        except ValueError:
-            parser.error(f'--target needs three numbers x,y,z, not {args.target!r}')
-        request = {'word': args.word, 'tool': args.tool, 'target': target, 'iterative': args.iterative}
+        if not (args.word and args.tool and bool(args.target) != bool(args.trajectory)):
+            parser.error('give WORD TOOL and --target X,Y,Z or --trajectory FILE.json (or --undo)')
+        request = {'word': args.word, 'tool': args.tool, 'iterative': args.iterative}
+        if args.trajectory:
+            trajectory = joint_trajectory(args.trajectory)
+            request['trajectory'] = True
+        else:
+            request['target'] = hand_target(args.target)
         if args.abstract:
             request['abstract'] = args.abstract
     started = time.monotonic()
     show = lambda status: print(json.dumps(status) if args.json else teaching_line(status), flush=True)  # noqa: E731
     with command_line_client('teach', ros_args) as client:
         try:
-            final = client.teach(request, args.timeout, show)
+            final = client.teach(request, args.timeout, show, trajectory)
         except TimeoutError as err:
             print(f'teach: {err}', file=sys.stderr)
             return 2

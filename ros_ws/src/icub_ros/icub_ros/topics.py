@@ -26,6 +26,7 @@ STATUS = 'grounding/status'
 # which holds the topics every graph has.
 TEACH = 'grounding/teach'          # std_msgs/String: a teach request (JSON, word_teacher.request)
 TEACHING = 'grounding/teaching'    # std_msgs/String: the lesson's progress and outcome (JSON)
+TEACH_TRAJECTORY = 'grounding/teach/trajectory'   # trajectory_msgs/JointTrajectory: a demonstration
 
 _TYPES = {
     CLOCK: 'rosgraph_msgs/msg/Clock',

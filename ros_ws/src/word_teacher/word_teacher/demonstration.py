@@ -14,7 +14,7 @@ first step to the last (a tool moved or gone mid-way refuses the lesson).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -78,6 +78,27 @@ class Planner:
         check_within(setpoints, lower, upper, "the model's joint range")
         return DemoPlan(request, self.home.joints.copy(), setpoints, primitive.duration_s, hand)
 
+    def from_trajectory(self, request: TeachRequest, lexicon: dict, names, times, positions, lower,
+                        upper) -> DemoPlan:
+        """A user's joint trajectory (trajectory_msgs/JointTrajectory: `names`, each point's
+        time from start and positions) as the demonstration: the arm goes home, then follows it
+        sampled at the 12 steps (linear between its points, from home at time 0). The lexicon's
+        target of the word is where it takes the hand farthest from home."""
+        from icub_sim.kinematics import ArmKinematics
+        from icub_sim.lexicon import parse_lexicon
+        from icub_sim.robot import ARM_JOINTS
+        joints = sampled_trajectory(names, times, positions)
+        self.warm(parse_lexicon(lexicon, '<running lexicon>'))
+        kinematics = ArmKinematics(self.world.robot, rest=self.home.joints)
+        setpoints = resample(self.home.joints, *joints)
+        limits = np.array([self.world.robot.limits(name) for name in ARM_JOINTS])
+        check_within(setpoints, limits[:, 0], limits[:, 1], 'its joint limits')
+        check_within(setpoints, lower, upper, "the model's joint range")
+        hand = np.array([kinematics.forward(q)[0] for q in [self.home.joints, *setpoints]])
+        target = hand[int(np.argmax(np.linalg.norm(hand - hand[0], axis=1)))]
+        request = replace(request, target=tuple(round(float(v), 4) for v in target))
+        return DemoPlan(request, self.home.joints.copy(), setpoints, float(joints[0][-1]), hand)
+
     def close(self) -> None:
         if self.world is not None:
             self.world.close()
@@ -91,6 +112,35 @@ def plan(request: TeachRequest, lexicon: dict, lower, upper, model: str) -> Demo
         return planner.plan(request, lexicon, lower, upper)
     finally:
         planner.close()
+
+
+def sampled_trajectory(names, times, positions) -> tuple[np.ndarray, np.ndarray]:
+    """(times, (N, 7) arm joints) of a trajectory's points, checked; TeachError names the problem."""
+    from icub_sim.robot import ARM_JOINTS
+    names = list(names)
+    missing = [j for j in ARM_JOINTS if j not in names]
+    if missing:
+        raise TeachError(f'the trajectory lacks the arm joint(s) {", ".join(missing)}')
+    times = np.asarray(times, float)
+    if len(times) < 2 or len(positions) != len(times):
+        raise TeachError('the trajectory needs at least 2 points, each with a time from start and positions')
+    try:
+        rows = np.array([[p[names.index(j)] for j in ARM_JOINTS] for p in positions], float)
+    except (IndexError, TypeError, ValueError):
+        raise TeachError('every trajectory point needs a position for each of its joint names') from None
+    if not (np.all(np.isfinite(rows)) and np.all(np.isfinite(times))):
+        raise TeachError('the trajectory holds a value that is not a finite number')
+    if times[0] < 0 or np.any(np.diff(times) <= 0):
+        raise TeachError('the trajectory\'s times from start must rise from 0 or more, point by point')
+    return times, rows
+
+
+def resample(home, times, rows) -> np.ndarray:
+    """The trajectory at the end of each of the 12 steps (k * T / 12), from home at time 0."""
+    if times[0] > 0:
+        times, rows = np.concatenate([[0.0], times]), np.vstack([home, rows])
+    at = np.arange(1, STEPS + 1) * times[-1] / STEPS
+    return np.column_stack([np.interp(at, times, rows[:, j]) for j in range(rows.shape[1])])
 
 
 def check_within(setpoints, lower, upper, what: str) -> None:

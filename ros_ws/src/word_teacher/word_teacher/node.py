@@ -21,6 +21,7 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32MultiArray, String
+from trajectory_msgs.msg import JointTrajectory
 
 from grounding_lab.numpy_net import model_id
 from icub_ros import paths, qos, topics
@@ -65,6 +66,9 @@ class WordTeacher(Node):
         self.create_subscription(JointState, topics.JOINT_STATES, self.on_joint_states, qos.SENSOR_SUBSCRIBER)
         self.create_subscription(Float32MultiArray, topics.FEATURES, self.on_features, qos.LATEST)
         self.create_subscription(String, topics.STATUS, self.on_status, qos.STATUS)
+        # The latest one counts (transient local: one published before this node started too).
+        self.trajectory: JointTrajectory | None = None
+        self.create_subscription(JointTrajectory, topics.TEACH_TRAJECTORY, self.on_trajectory, qos.LATEST)
         self.create_timer(TICK_S, self.on_tick)
         self.planner = Planner(self.model)
         self.warm = threading.Thread(target=self.warm_up, daemon=True)
@@ -92,6 +96,9 @@ class WordTeacher(Node):
 
     def on_features(self, msg: Float32MultiArray) -> None:
         self.features, self.features_at = np.asarray(msg.data, float), self._now()
+
+    def on_trajectory(self, msg: JointTrajectory) -> None:
+        self.trajectory = msg
 
     def on_status(self, msg: String) -> None:
         try:
@@ -138,8 +145,17 @@ class WordTeacher(Node):
         request = check_words(request, dataset['lexicon'])
         blob = read(self.checkpoint)
         self.warm.join()
-        demo_plan = self.planner.plan(request, dataset['lexicon'], blob['normalisation']['lower'],
-                                      blob['normalisation']['upper'])
+        lower, upper = blob['normalisation']['lower'], blob['normalisation']['upper']
+        if request.trajectory:
+            shown = self.trajectory
+            if shown is None:
+                raise TeachError(f'no trajectory on {self.resolve_topic_name(topics.TEACH_TRAJECTORY)}: publish the '
+                                 'demonstration there first (trajectory_msgs/JointTrajectory)')
+            times = [p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in shown.points]
+            demo_plan = self.planner.from_trajectory(request, dataset['lexicon'], shown.joint_names, times,
+                                                     [list(p.positions) for p in shown.points], lower, upper)
+        else:
+            demo_plan = self.planner.plan(request, dataset['lexicon'], lower, upper)
         self.pending = (dataset, blob)
         self.publish(state='demonstrating', word=request.word, command=request.command,
                      abstract=request.abstract, step=0, steps=len(demo_plan.setpoints))

@@ -8,6 +8,8 @@ On `grounding/teach` a request is one JSON object (scripts/teach.sh writes it):
 
 `target` is an IK hand target in the lexicon's frame (root_link, metres), as the lexicon gives
 each action one; the arm goes home -> target -> home once, or three times with "iterative".
+`"trajectory": true` in its place shows the arm the trajectory_msgs/JointTrajectory last
+published on `grounding/teach/trajectory` (demonstration.Planner.from_trajectory).
 `abstract` is optional: without it the word gets the abstract word the lexicon gives every
 action alike (USE for each iterative one, MAKE for each single one, in the paper's lexicon).
 
@@ -20,7 +22,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 WORD = re.compile(r'[A-Z][A-Z_-]{0,23}')
 MAX_REQUEST_CHARS = 2000
@@ -34,9 +36,10 @@ class TeachError(ValueError):
 class TeachRequest:
     word: str
     tool: str
-    target: tuple[float, float, float]
+    target: tuple[float, float, float] | None   # None: shown by the published trajectory
     iterative: bool = False
     abstract: str | None = None
+    trajectory: bool = False
 
     @property
     def command(self) -> str:
@@ -60,22 +63,29 @@ def parse_request(text: str) -> TeachRequest | UndoRequest:
         raise TeachError('a teach request is a JSON object with "word", "tool" and "target"')
     if raw.get('undo') is True and set(raw) == {'undo'}:
         return UndoRequest()
-    unknown = set(raw) - {'word', 'tool', 'target', 'iterative', 'abstract'}
+    unknown = set(raw) - {'word', 'tool', 'target', 'trajectory', 'iterative', 'abstract'}
     if unknown:
-        raise TeachError(f'unknown field(s) {", ".join(sorted(unknown))} (a request has word, tool, target, '
-                         'iterative, abstract; or only "undo": true)')
+        raise TeachError(f'unknown field(s) {", ".join(sorted(unknown))} (a request has word, tool, target or '
+                         'trajectory, iterative, abstract; or only "undo": true)')
     word, tool = _word(raw.get('word'), 'word'), _word(raw.get('tool'), 'tool')
     abstract = None if raw.get('abstract') in (None, '') else _word(raw['abstract'], 'abstract')
     iterative = raw.get('iterative', False)
     if not isinstance(iterative, bool):
         raise TeachError('"iterative" must be true or false')
+    if abstract == word:
+        raise TeachError(f'{word} cannot be its own abstract word')
+    trajectory = raw.get('trajectory', False)
+    if trajectory not in (True, False):
+        raise TeachError('"trajectory" must be true (the one published on grounding/teach/trajectory) or false')
+    if trajectory == ('target' in raw):
+        raise TeachError('a demonstration is a "target" (x, y, z) or "trajectory": true, one of them')
+    if trajectory:
+        return TeachRequest(word, tool, None, iterative, abstract, trajectory=True)
     target = raw.get('target')
     if (not isinstance(target, list) or len(target) != 3
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
                        for v in target)):
         raise TeachError('"target" must be three finite numbers, the hand position x, y, z in metres')
-    if abstract == word:
-        raise TeachError(f'{word} cannot be its own abstract word')
     return TeachRequest(word, tool, tuple(float(v) for v in target), iterative, abstract)
 
 
@@ -104,7 +114,7 @@ def check_words(request: TeachRequest, lexicon: dict) -> TeachRequest:
     if named:
         raise TeachError(f'"{abstract} {request.tool}" already names {named[0]}: give {request.word} another '
                          'abstract word (--abstract WORD)')
-    return TeachRequest(request.word, request.tool, request.target, request.iterative, abstract)
+    return replace(request, abstract=abstract)
 
 
 def _abstract_for(iterative: bool, actions) -> str:
