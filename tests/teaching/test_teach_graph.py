@@ -1,6 +1,6 @@
 """Teaching the live graph a word (word_teacher, run_graph.sh --teach): refused requests change
 nothing; a taught word is used at once, by the grounding node that never restarted; undo goes
-back; a teacher killed mid-lesson leaves the running model as it was."""
+back; a lesson interrupted by a command, or by the teacher's death, leaves the running model as it was."""
 import json
 import signal
 import time
@@ -115,10 +115,25 @@ def wave_trajectory():
     return msg
 
 
-def test_a_teacher_killed_mid_lesson_leaves_the_old_model_serving(graph):
+def test_an_interrupted_lesson_leaves_the_old_model_serving(graph):
     graph.place('HAMMER', FEATURES['HAMMER'])
     before = files(graph.checkpoint)
     old = done_as(graph, 'USE HAMMER')
+
+    # A command said while the arm is being shown the word: two writers of the arm, refused.
+    said = []
+
+    def say_when_demonstrating(status):
+        if status['state'] == 'demonstrating' and status['step'] == 3 and not said:
+            said.append(graph.send('USE HAMMER'))
+    graph.place('HAMMER', FEATURES['HAMMER'])
+    final = graph.client.teach(TAP, 60.0, say_when_demonstrating)
+    assert final and final['state'] == 'refused' and 'a command started' in final['reason'], final
+    graph.wait_final('USE HAMMER', said[0])
+    assert files(graph.checkpoint) == before
+
+    # A teacher killed while it learns: the running model is untouched.
+    graph.place('HAMMER', FEATURES['HAMMER'])
     teacher = graph.graph.processes['word_teacher']
     phases = []
 

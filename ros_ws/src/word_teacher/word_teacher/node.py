@@ -170,6 +170,8 @@ class WordTeacher(Node):
             return
         demo = self.demo
         try:
+            if self.command_state in BUSY_STATES:   # two writers of the arm: the recording is not the lesson
+                raise TeachError('a command started during the demonstration: teach again when it is done')
             effect = demo.tick(self._now(), self.joints, self.joints_at, self.features, self.features_at)
         except TeachError as err:
             self.demo = None
