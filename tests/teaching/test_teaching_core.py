@@ -176,9 +176,39 @@ def test_learning_grows_the_units_keeps_one_seed_and_reports_progress(learned, b
     assert stages[-1]['w_in'].shape[1] == blob['stages'][-1]['w_in'].shape[1] + 1  # one input unit: TAP
     assert result.blob['seeds'] == [blob['best_seed']] and result.blob['extra']['taught'] == ['TAP']
     assert seen and result.epochs <= seen[-1][0] <= result.epochs + 50   # counted in chunks of 50
-    assert seen[-1][1] == blob['config']['max_epochs']
+    assert seen[-1][1] == blob['config']['max_epochs'] * lesson.ROUNDS
+    assert (result.right, result.of) == (26, 26)                  # the 24 trained commands and TAP's two
     errors = [p[3] for p in seen]
     assert errors[-1] < errors[0] and errors[-1] == pytest.approx(result.mse, rel=0.05)
+
+
+def test_a_lesson_learns_on_while_a_command_is_wrong_and_keeps_its_best_round(blob, learned, monkeypatch):
+    grown, _, _ = learned
+    calls = []
+
+    def one_wrong_then(right_after):
+        def check(*_):
+            calls.append(len(calls))
+            right = np.ones(26, bool)
+            right[0] = len(calls) > right_after
+            return right
+        return check
+    monkeypatch.setattr(lesson, 'commands_right', one_wrong_then(2))       # right from the third round on
+    result = lesson.learn(blob, grown, 'TAP', 'best')
+    rounds = result.blob['extra']['stage_iv']['rounds']
+    assert len(calls) == 3 and result.right == 26 and result.blob['extra']['stage_iv']['chosen_round'] == 2
+    first = rounds[0]['mse_threshold']
+    assert [r['mse_threshold'] for r in rounds] == pytest.approx([first, first / 2, first / 4])
+    assert result.epochs == sum(r['epochs'] for r in rounds)
+
+    calls.clear()
+    monkeypatch.setattr(lesson, 'commands_right', one_wrong_then(99))      # never all right: the first of the best
+    result = lesson.learn(blob, grown, 'TAP', 'best')
+    assert len(calls) == lesson.ROUNDS and result.right == 25 and result.blob['extra']['stage_iv']['chosen_round'] == 0
+
+    calls.clear()
+    result = lesson.learn(blob, grown, 'TAP', 'best', rehearsal=False)    # the null: one round, unchecked
+    assert calls == [] and result.right is None and len(result.blob['extra']['stage_iv']['rounds']) == 1
 
 
 def test_install_renames_a_model_the_grounding_node_takes_and_undo_brings_the_old_one_back(learned, tmp_path):

@@ -7,6 +7,7 @@
   <maintainer email="maintainers@users.noreply.example">iCub grounding maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>grounding_lab</exec_depend>
   <exec_depend>grounding_net</exec_depend>
   <exec_depend>icub_ros</exec_depend>
@@ -14,6 +15,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>word_teacher</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

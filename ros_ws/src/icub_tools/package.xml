@@ -18,9 +18,11 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>word_teacher</exec_depend>
   <!-- pip-installed by scripts/setup.sh: icub_sim, pybullet -->
   <test_depend>python3-pytest</test_depend>
 

@@ -63,20 +63,45 @@ class LocalCluster:
     """nodes processes of cpus CPUs each; .address to join, .node_ids[0] the head's (8 digits)."""
 
     def __init__(self, nodes=2, cpus=1, env=None):
-        ray = str(Path(sys.executable).with_name("ray"))
+        self.ray = str(Path(sys.executable).with_name("ray"))
         self.env = env
         self.temp = tempfile.mkdtemp(prefix="gs-", dir="/tmp")     # short: Ray's socket paths have a limit
-        self.address = f"127.0.0.1:{free_port()}"
-        common = ["--num-cpus", str(cpus), "--block", "--disable-usage-stats"]
-        self.processes = [self._start([ray, "start", "--head", "--port", self.address.split(":")[1],
-                                       "--temp-dir", self.temp, "--include-dashboard=false", *common])]
+        self.common = ["--num-cpus", str(cpus), "--block", "--disable-usage-stats"]
+        self.processes = []
+        self.address = self._start_head()
         # the other nodes wait for the head's GCS by themselves
-        self.processes += [self._start([ray, "start", "--address", self.address, *common]) for _ in range(nodes - 1)]
+        self.processes += [self._start([self.ray, "start", "--address", self.address, *self.common], f"node{i}")
+                           for i in range(1, nodes)]
         self.node_ids = self.wait_for_nodes(nodes)
 
-    def _start(self, command):
-        return subprocess.Popen(command, env=self.env, start_new_session=True, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+    def _start_head(self, tries=3):
+        """The head's address once its GCS port takes connections. A head that exits at once (its
+        port taken between free_port and its bind, seen under load) is started again on another."""
+        for attempt in range(1, tries + 1):
+            port = free_port()
+            head = self._start([self.ray, "start", "--head", "--port", str(port), "--temp-dir", self.temp,
+                                "--include-dashboard=false", *self.common], f"head{attempt}")
+            deadline = time.monotonic() + START_TIMEOUT_S
+            while head.poll() is None and time.monotonic() < deadline:
+                try:
+                    socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+                    self.processes.append(head)
+                    return f"127.0.0.1:{port}"
+                except OSError:
+                    time.sleep(0.5)
+            stop_group(head)
+        logs = self.log_tail("head")
+        self.stop()
+        raise RuntimeError(f"the local Ray head did not start ({tries} tries): {logs}")
+
+    def _start(self, command, name):
+        with open(Path(self.temp) / f"{name}.log", "wb") as log:   # the child keeps its own descriptor
+            return subprocess.Popen(command, env=self.env, start_new_session=True, stdout=log,
+                                    stderr=subprocess.STDOUT)
+
+    def log_tail(self, prefix, chars=1500):
+        logs = sorted(Path(self.temp).glob(f"{prefix}*.log"))
+        return " | ".join(f"{p.name}: {p.read_text(errors='replace')[-chars:]}" for p in logs) or "no log"
 
     def wait_for_nodes(self, n):
         """The alive nodes' ids once there are n, the head's first."""
@@ -100,8 +125,9 @@ class LocalCluster:
         except (IndexError, ValueError):
             ids = []
         if len(ids) != n:
+            logs = self.log_tail("")
             self.stop()
-            raise RuntimeError(f"the local Ray cluster has {len(ids)} of {n} nodes: {r.stderr[-1500:]}")
+            raise RuntimeError(f"the local Ray cluster has {len(ids)} of {n} nodes: {r.stderr[-1500:]} {logs}")
         return ids
 
     def kill_node(self, i):

@@ -123,6 +123,7 @@ def measure(bench: Bench, working: Path, trained, trials: int) -> dict:
         taught_cmds += commands
         out['lessons'].append({'request': request, 'abstract': final['abstract'], 'epochs': final['epochs'],
                                'converged': final['converged'], 'learn_s': final['learn_s'],
+                               'checked_right': [final.get('commands_right'), final.get('commands_checked')],
                                'teach_to_first_use_s': round(to_first_use, 1), 'first_use_as_taught': first,
                                'seconds_from_request_to': phases})
         say(f'{request["word"]}: taught, first use {to_first_use:.1f} s after the request ({first_final})')

@@ -7,9 +7,9 @@
 2. `learn`: the running checkpoint grows the new words' units (grounding_lab.grow_network:
    every old weight kept, the new ones documented there) and the seed the robot runs learns
    stage IV with rehearsal: the new sequences plus every old stage II and III one, on the
-   trainer's fused engine, the checkpoint's own config and joint range. Progress goes to a
-   callback (epochs, the epoch cap, seconds left at the present rate if it runs to the cap, the
-   error).
+   trainer's fused engine, the checkpoint's own config and joint range, in checked rounds
+   until every trained command, old and new, is right closed loop. Progress goes to a callback
+   (epochs, the epoch cap, seconds left at the present rate if it runs to the cap, the error).
 3. `install`: the grown model is written beside the running one and renamed over it, data set
    first, weights last (grounding_net.swap takes a model when its .npz is renamed over; a
    write in place is never read), after the files it replaces are kept for `undo`.
@@ -61,12 +61,19 @@ class Learned:
     converged: bool
     mse: float
     seconds: float
+    right: int | None = None    # trained commands (old and new) right, closed loop, after the lesson
+    of: int | None = None
 
 
 def learn(blob: dict, dataset: dict, word: str, seed, progress=None, rehearsal: bool = True) -> Learned:
     """The checkpoint `blob` (checkpoint.read) grown to `dataset` and stage IV learned by one
     seed ('best' or a number), with rehearsal (or, the null, without: the new sequences alone);
-    the result holds that seed only."""
+    the result holds that seed only.
+
+    With rehearsal a lesson is checked: after each round of training every trained command is
+    run closed loop (scoring's DTW rule, as the evaluation) and the lesson ends at the first
+    round with all of them right; the next round learns on from there to half the error. After
+    ROUNDS it keeps the round with the most right. The null learns one round, unchecked."""
     import torch
 
     from grounding_lab.config import Config
@@ -88,6 +95,7 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None, rehearsal: 
     sets = stage_iv_sets(dataset, [word])
     taught = balanced(sets, word) if rehearsal else sets['without_rehearsal']
     patterns = build_patterns(dataset, taught, config, lower, upper)
+    checked = build_patterns(dataset, sets['with_rehearsal'], config, lower, upper)
     last = grown['stages'][-1]
     dtype = getattr(torch, config.dtype)
     w_in, w_out = last['w_in'][k:k + 1].to(dtype), last['w_out'][k:k + 1].to(dtype)
@@ -95,30 +103,58 @@ def learn(blob: dict, dataset: dict, word: str, seed, progress=None, rehearsal: 
     # where that is lower: learn until the whole set is as good as the old commands were.
     old = build_patterns(dataset, [s for s in sets['with_rehearsal'] if s['action'] != word], config, lower, upper)
     before = float(train_networks(w_in, w_out, [old], None, config, max_epochs=1).mse_start[0])
-    threshold = min(config.mse_threshold, before)
+    cap = config.max_epochs * (ROUNDS if rehearsal else 1)
     started, done, error = time.perf_counter(), [0], [before]
 
     def on_chunk(epochs, _active):
         done[0] += epochs
         if progress is not None:
             rate = done[0] / max(time.perf_counter() - started, 1e-9)
-            progress(done[0], config.max_epochs, (config.max_epochs - done[0]) / rate, error[0])
+            progress(done[0], cap, (cap - done[0]) / rate, error[0])
 
     def on_error(mse):
         error[0] = float(mse[0])
 
-    result = train_networks(w_in, w_out, [patterns], None, config, progress=on_chunk, mse_threshold=threshold,
-                            mse_progress=on_error)
+    rounds, best = [], None
+    for r in range(ROUNDS if rehearsal else 1):
+        threshold = min(config.mse_threshold, before) * 0.5 ** r
+        result = train_networks(w_in, w_out, [patterns], None, config, progress=on_chunk,
+                                mse_threshold=threshold, mse_progress=on_error)
+        w_in, w_out = result.w_in, result.w_out
+        right = commands_right(w_in, w_out, checked, dataset, lower, upper) if rehearsal else None
+        rounds.append({'mse_threshold': threshold, 'epochs': int(result.epochs[0]),
+                       'converged': bool(result.converged[0]), 'mse': float(result.mse_end[0]),
+                       'right': None if right is None else int(right.sum()), 'of': len(checked.names)})
+        if best is None or rounds[-1]['right'] > rounds[best[0]]['right']:
+            best = (r, w_in, w_out)
+        if right is None or right.all():
+            break
+    r, w_in, w_out = best
+    chosen = rounds[r]
     stages = [{'w_in': st['w_in'][k:k + 1], 'w_out': st['w_out'][k:k + 1]} for st in grown['stages']]
-    stages.append({'w_in': result.w_in.to(last['w_in'].dtype), 'w_out': result.w_out.to(last['w_out'].dtype)})
+    stages.append({'w_in': w_in.to(last['w_in'].dtype), 'w_out': w_out.to(last['w_out'].dtype)})
     taught = list((grown.get('extra') or {}).get('taught', [])) + [word]
+    epochs = sum(x['epochs'] for x in rounds[:r + 1])
     out = dict(grown, stages=stages, seeds=[seed], best_seed=seed,
                extra=dict(grown.get('extra') or {}, taught=taught,
-                          stage_iv={'rehearsal': rehearsal, 'epochs': int(result.epochs[0]),
-                                    'converged': bool(result.converged[0]),
-                                    'mse': float(result.mse_end[0]), 'mse_threshold': threshold}))
-    return Learned(out, int(result.epochs[0]), bool(result.converged[0]), float(result.mse_end[0]),
-                   time.perf_counter() - started)
+                          stage_iv={'rehearsal': rehearsal, 'epochs': epochs, 'converged': chosen['converged'],
+                                    'mse': chosen['mse'], 'mse_threshold': chosen['mse_threshold'],
+                                    'rounds': rounds, 'chosen_round': r}))
+    return Learned(out, epochs, chosen['converged'], chosen['mse'], time.perf_counter() - started,
+                   chosen['right'], chosen['of'])
+
+
+# Rounds of a checked lesson, each learning on to half the last one's error. Measured on 23
+# lessons without the graph (icub_tools.lesson_bench): 15 right after one round, 6 after two, one
+# after three, one used all four.
+ROUNDS = 4
+
+
+def commands_right(w_in, w_out, patterns, dataset: dict, lower, upper) -> np.ndarray:
+    """(N,) bool: each command's closed-loop movement nearest (DTW) its own action's recording."""
+    from grounding_lab.scoring import closed_loop_accuracy
+    _, scores = closed_loop_accuracy(w_in.double(), w_out.double(), patterns, dataset, lower, upper)
+    return scores['correct_all'][0]
 
 
 def balanced(sets: dict, word: str) -> list:

@@ -203,7 +203,8 @@ class WordTeacher(Node):
         lesson.install(self.checkpoint, learned, grown)
         self.await_model(model_id(self.checkpoint), dict(
             state='taught', word=word, command=demo_plan.request.command, abstract=demo_plan.request.abstract,
-            epochs=learned.epochs, converged=learned.converged, mse=learned.mse, learn_s=round(learned.seconds, 1)))
+            epochs=learned.epochs, converged=learned.converged, mse=learned.mse, learn_s=round(learned.seconds, 1),
+            commands_right=learned.right, commands_checked=learned.of))
 
     def undo(self) -> None:
         lesson.undo(self.checkpoint)
