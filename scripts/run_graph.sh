@@ -9,8 +9,10 @@
 # the graph harness (python -m icub_graph.run: icub_graph.supervisor, icub_graph.launch).
 #   scripts/run_graph.sh [--checkpoint PATH] [--model YAML] [--step-period S] [--log-level LEVEL]
 #                        [--params-file YAML] [--max-restarts N] [--no-setup] [--sim-time]
+#   --checkpoint     a checkpoint (.pt); a taught one (model.dataset.json beside it) runs with
+#                    its data set, every word taught so far
 #   --model          a model's params file (config/many_to_many.yaml: its checkpoint, data set
-#                    and lexicon), layered on config/graph.yaml before --params-file
+#                    and lexicon), layered on config/graph.yaml before --params-file; or a .pt
 #   --log-level      debug, info (default), warn, error or fatal: passed to every node
 #   --params-file    a user's YAML layered on top of config/graph.yaml
 #   --max-restarts   restarts allowed per node (default 5; 0: a death stops the graph)

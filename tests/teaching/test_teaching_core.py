@@ -289,3 +289,17 @@ def test_a_trajectory_is_sampled_at_the_steps_from_home_and_names_its_farthest_h
                 planner.from_trajectory(request, LEXICON, names_, times_, positions_, n['lower'], n['upper'])
     finally:
         planner.close()
+
+
+def test_run_graph_starts_a_taught_checkpoint_with_the_data_set_it_carries(learned, tmp_path):
+    from icub_graph.model import ensure_checkpoint
+    from icub_graph.run import chosen_model
+    grown, result, _ = learned
+    checkpoint = tmp_path / 'model.pt'
+    lesson.prepare(checkpoint, default_checkpoint())
+    model, asked = chosen_model('', str(checkpoint))
+    assert model.dataset != lesson.carried(checkpoint)                   # nothing taught yet: the params' data set
+    lesson.install(checkpoint, result, grown)
+    model, asked = chosen_model('', str(checkpoint))
+    assert model.dataset == lesson.carried(checkpoint)
+    assert ensure_checkpoint(asked, model.dataset) == checkpoint          # not the shipped model in its place

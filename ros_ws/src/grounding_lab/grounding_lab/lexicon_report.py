@@ -142,7 +142,7 @@ def growth_section(g):
                  f"{1e3 * q['train_seconds'] / max(q['seed_epochs'], 1):.2f} | {q['eval_seconds']:.1f} | "
                  f"{ci(q['accuracy_after_III'])} | {pct(q['chance'])} |")
     L += ["", f"Complexity: {g['complexity']}", "",
-          "Times are wall seconds on the shared 2-core machine under other people's load: compare within the table "
+          "Times are wall seconds on a 2-core machine with other work beside the runs: compare within the table "
           "only.", ""]
     return L
 
@@ -445,7 +445,7 @@ def cost_table(res):
             L.append(f"| {lex} | {lab} | {r['config']['seeds']} | {r['full_run_seconds']:.0f} ({r['max_epochs']}) | "
                      f"{splits:.0f} ({r['fold_max_epochs']}) |")
     return L + ["", f"Summed over these runs: {total / 60:.0f} minutes of wall time (they ran up to three at once under "
-                "nice 10 on the shared 2-core machine, other people's trainings beside them; compare "
+                "nice 10 on a 2-core machine with other trainings beside them; compare "
                 "within the table only)."]
 
 

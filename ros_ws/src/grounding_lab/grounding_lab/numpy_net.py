@@ -162,7 +162,8 @@ def load(path, seed="best", lexicon_sha256=None) -> ExportedNet:
         raise CheckpointError(f"checkpoint {path} has no exported weights {npz}; write them with "
                               f"python -m grounding_lab.checkpoint export {path}")
     try:
-        with np.load(npz, allow_pickle=False) as f:
+        # our own handle: np.load leaks the one it opens when the file is no zip (half-written)
+        with open(npz, "rb") as handle, np.load(handle, allow_pickle=False) as f:
             if str(f["format"]) == MODEL_FORMAT and int(f["version"]) == VERSION:
                 net = _load_model(f, npz, seed)
                 if lexicon_sha256 is not None and net.lexicon_sha256 != lexicon_sha256:

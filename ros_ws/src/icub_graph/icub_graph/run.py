@@ -13,6 +13,7 @@ import os
 import signal
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import rclpy
@@ -36,8 +37,10 @@ def say(line: str) -> None:
 
 def parse(argv):
     parser = Parser(prog='run_graph', description=__doc__.splitlines()[0])
-    parser.add_argument('--checkpoint', default=os.environ.get('GROUNDING_CHECKPOINT', ''))
-    parser.add_argument('--model', default='', help="a model's params file (config/many_to_many.yaml)")
+    parser.add_argument('--checkpoint', default=os.environ.get('GROUNDING_CHECKPOINT', ''),
+                        help='a checkpoint (.pt); a taught one brings its data set (model.dataset.json)')
+    parser.add_argument('--model', default='', help="a model's params file (config/many_to_many.yaml), "
+                        'or a checkpoint (.pt) as --checkpoint')
     parser.add_argument('--step-period', type=float, default=os.environ.get('GROUNDING_STEP_PERIOD') or None)
     parser.add_argument('--log-level', default='info', help=', '.join(LOG_LEVELS))
     parser.add_argument('--params-file', default='', help="a user's YAML layered on top")
@@ -97,6 +100,17 @@ def teaching_copy(checkpoint: Path, model) -> Path:
     return working
 
 
+def chosen_model(params_file: str, checkpoint: str):
+    """(model, the checkpoint asked for): a checkpoint that carries its data set (a taught
+    model.pt's model.dataset.json, every word taught so far) runs with it, not the params'."""
+    from word_teacher import lesson
+    model = model_for(params_file)
+    asked = checkpoint or model.checkpoint
+    if asked and lesson.carried(Path(asked)).is_file():
+        model = replace(model, dataset=lesson.carried(Path(asked)))
+    return model, asked
+
+
 def teach_dir() -> Path:
     """Where taught models live: ICUB_TEACH_DIR, else the user's data folder."""
     base = os.environ.get('XDG_DATA_HOME') or Path.home() / '.local' / 'share'
@@ -106,11 +120,13 @@ def teach_dir() -> Path:
 def _main(argv=None) -> int:
     args = parse(sys.argv[1:] if argv is None else argv)
     stop = StopSignal()   # before anything starts: a Ctrl-C during the start is a clean stop too
+    if args.model.endswith('.pt'):
+        args.model, args.checkpoint = '', args.model
     config = GraphConfig(model_params=args.model, user_params=args.params_file, step_period=args.step_period,
                          log_level=args.log_level, sim_time=args.sim_time, robot=args.robot)
     config.check()
-    model = model_for(args.model)
-    checkpoint = ensure_checkpoint(args.checkpoint or model.checkpoint, model.dataset)
+    model, asked = chosen_model(args.model, args.checkpoint)
+    checkpoint = ensure_checkpoint(asked, model.dataset)
     if args.teach:
         checkpoint = teaching_copy(checkpoint, model)
     config = GraphConfig(**{**config.__dict__, 'checkpoint': str(checkpoint), 'teach': args.teach,
