@@ -69,6 +69,7 @@ def test_a_word_taught_live_is_used_at_once_and_undo_takes_it_back(graph):
 
     graph.place('HAMMER', FEATURES['HAMMER'])
     old = done_as(graph, 'USE HAMMER')
+    graph.place('HAMMER', FEATURES['HAMMER'])   # the command grasped it: it may have moved out of view
     started = time.monotonic()
     final, seen = teach(graph, TAP)
     assert final['state'] == 'taught', (final, seen, graph.logs())
