@@ -22,7 +22,6 @@ import numpy as np
 from grounding_lab import stats
 from grounding_lab.checkpoint import read
 from grounding_lab.data import load_dataset
-from grounding_lab.scoring import closed_loop_accuracy
 from icub_graph.cli import Parser, guarded
 from icub_graph.model import default_model, ensure_checkpoint
 from icub_tools.teach_bench import LESSONS
@@ -68,10 +67,12 @@ def taught_pair(planner, blob: dict, dataset: dict, requests: list[dict]) -> dic
 
 
 def commands_kept(blob: dict, dataset: dict) -> dict:
+    """The trained commands right after the lessons, by the rule a lesson checks itself with."""
     import torch
 
     from grounding_lab.config import Config
     from grounding_lab.patterns import build_patterns
+    from word_teacher.lesson import commands_right
     sequences = [s for s in dataset['sequences'] if s['stage'] in (2, 3)]
     lower, upper = (np.asarray(blob['normalisation'][k], float) for k in ('lower', 'upper'))
     config = Config.from_dict(dict(blob['config'], dtype='float64'))
@@ -79,8 +80,7 @@ def commands_kept(blob: dict, dataset: dict) -> dict:
     last = blob['stages'][-1]
     k = blob['seeds'].index(blob['best_seed'])
     w_in, w_out = (last[w][k:k + 1].to(torch.float64) for w in ('w_in', 'w_out'))
-    _, scores = closed_loop_accuracy(w_in, w_out, patterns, dataset, lower, upper)
-    right = scores['correct_all'][0]
+    right = commands_right(w_in, w_out, patterns, dataset, lower, upper)
     taught = np.array([bool(s.get('taught')) for s in sequences])
     return {'old_right': int(right[~taught].sum()), 'old': int((~taught).sum()),
             'new_right': int(right[taught].sum()), 'new': int(taught.sum()),
