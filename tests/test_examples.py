@@ -111,6 +111,7 @@ HOW = {
     'scripts/make_dataset.sh': HELP,      # writes data/ (its own tests: tests/dataset)
     'scripts/reproduce.sh': HELP,         # minutes (--quick) to hours
     'scripts/generalise.sh': HELP,
+    'scripts/grown_models.sh': HELP,      # hours; its --quick: tests/lexicon/test_models_sweep_quick.py
     'scripts/bench_train.sh': HELP,       # benchmarks: minutes each
     'scripts/bench_perception.sh': HELP,
     'scripts/bench_graph.sh': HELP,

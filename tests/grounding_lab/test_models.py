@@ -167,3 +167,14 @@ def test_grounding_train_model_option(m2m, tmp_path):
     with pytest.raises(SystemExit) as e:
         train.main(["--model", "nope", "--out", str(tmp_path / "x")])
     assert e.value.code == 2
+
+
+def test_a_family_setting_in_the_model_list_names_its_run(m2m):
+    d, cfg, _, _ = m2m
+    spec = compose.model_list("jordan,transfer,transfer:hidden=40,mtrnn:slow=4;tau_slow=8", Layout.of(d), d, cfg)
+    assert [compose.label(n, mc) for n, mc in spec] == ["jordan", "transfer", "transfer_h40", "mtrnn_slow4_tau_slow8"]
+    assert spec[2][1]["hidden"] == 40 and spec[3][1]["tau_slow"] == 8
+    for bad, says in (("transfer:hidden", "KEY=VALUE"), ("transfer:hidden=big", "not a number"),
+                      ("transfer:depth=2", "no setting")):
+        with pytest.raises(ValueError, match=says):
+            compose.model_list(bad, Layout.of(d), d, cfg)

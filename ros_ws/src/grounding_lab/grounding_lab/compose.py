@@ -24,6 +24,7 @@ seed k against seed k. Nothing here knows a model's insides: it calls models.run
 """
 import argparse
 import json
+import os
 import sys
 import time
 from dataclasses import replace
@@ -250,6 +251,8 @@ def run_model(name, dataset, config, mc, splits, max_epochs, fold_epochs, out_di
             f"{i['shuffled_labels']['command']['mean']:.3f}; converged {ev['stage_III']['converged']}/"
             f"{ev['stage_III']['networks']}")
     result["seconds"] = time.perf_counter() - t0
+    # wall times are only comparable at a like load: say what the machine was doing
+    result["machine"] = {"cores": os.cpu_count(), "load_1min_at_end": round(os.getloadavg()[0], 1)}
     return result
 
 
@@ -270,23 +273,44 @@ def chance(dataset):
 
 
 def label(name, mc):
-    """jordan at another hidden size than the reference's 13 is its size-matched control."""
-    return name if name != "jordan" or mc["hidden"] == models.jordan.DEFAULTS["hidden"] else f"jordan_h{mc['hidden']}"
+    """The family's name, with each setting that differs from its defaults: jordan at another hidden
+    size than the reference's 13 is `jordan_h30` (the size-matched control), transfer with a larger
+    generator `transfer_h40`."""
+    defaults = models.get(name).DEFAULTS
+    parts = [name] + [f"h{v}" if k == "hidden" else f"{k}{v}" for k, v in mc.items() if defaults.get(k) != v]
+    return "_".join(parts)
+
+
+def parse_model(item):
+    """'transfer:hidden=40' -> ('transfer', {'hidden': 40}); numbers are read as numbers."""
+    name, _, settings = item.partition(":")
+    overrides = {}
+    for pair in filter(None, settings.split(";")):
+        k, eq, v = pair.partition("=")
+        if not eq:
+            raise ValueError(f"model setting {pair!r} of {item!r} is not KEY=VALUE")
+        try:
+            overrides[k.strip()] = json.loads(v)
+        except json.JSONDecodeError:
+            raise ValueError(f"model setting {pair!r} of {item!r}: {v!r} is not a number") from None
+    return name.strip(), overrides
 
 
 def model_list(spec, layout, dataset, config):
-    """'jordan,transfer,mtrnn,jordan_matched' -> [(name, model_config)]; jordan_matched: jordan at
-    the hidden size whose parameter count is nearest the largest other model's."""
+    """'jordan,transfer,transfer:hidden=40,mtrnn,jordan_matched' -> [(name, model_config)] (NAME:KEY=VALUE
+    sets a family's own setting, several joined by ';'); jordan_matched: jordan at the hidden size whose
+    parameter count is nearest the largest other model's."""
     out, sizes = [], {}
     for item in spec.split(","):
         if item == "jordan_matched":
             continue
-        mc = models.model_config(item, config=config)
-        out.append((item, mc))
-        fam = models.get(item)
-        extra = {} if item == "jordan" else dict(dataset=dataset, lower=np.zeros(layout.n_joint),
+        name, overrides = parse_model(item)
+        mc = models.model_config(name, overrides, config=config)
+        out.append((name, mc))
+        fam = models.get(name)
+        extra = {} if name == "jordan" else dict(dataset=dataset, lower=np.zeros(layout.n_joint),
                                                  upper=np.ones(layout.n_joint))
-        sizes[item] = models.n_params(fam.init(config, mc, layout, [0], torch.float64, **extra))
+        sizes[label(name, mc)] = models.n_params(fam.init(config, mc, layout, [0], torch.float64, **extra))
     if "jordan_matched" in spec.split(","):
         h = models.jordan.hidden_matching(layout, max(sizes.values()))
         out.append(("jordan", dict(models.model_config("jordan", config=config), hidden=h)))
@@ -297,7 +321,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description="every model family on held-out abstract commands, nulls on the same "
                                 "trials, paired tests over seeds -> OUT/<model>.json")
     p.add_argument("--data", default="data/dataset_many_to_many.json")
-    p.add_argument("--models", default="jordan,transfer,mtrnn,jordan_matched")
+    p.add_argument("--models", default="jordan,transfer,mtrnn,jordan_matched",
+                   help="families, comma-separated; NAME:KEY=VALUE sets one of its own settings (transfer:hidden=40)")
     p.add_argument("--out", required=True)
     p.add_argument("--seeds", type=int, default=25)
     p.add_argument("--splits", default="loo,tool_pairs")
@@ -319,11 +344,14 @@ def main(argv=None):
     if a.grow:
         from .grown import grown
         dataset = grown(dataset, a.grow)
+    try:
+        chosen = model_list(a.models, Layout.of(dataset), dataset, config)
+    except ValueError as e:
+        p.error(f"--models: {e}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     log = lambda msg: print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", flush=True)
-    chosen = model_list(a.models, Layout.of(dataset), dataset, config)
     if a.only is None:
         # one Ray task per model (grounding_lab.sweep), each this command with --only
         command = "python -m grounding_lab.compose " + " ".join(sweep.without_ray_options(
@@ -334,7 +362,7 @@ def main(argv=None):
     for name, mc in chosen:
         if label(name, mc) != a.only:
             continue
-        cfg = replace(config, hidden=mc["hidden"]) if name == "jordan" else config
+        cfg = replace(config, hidden=mc["hidden"]) if "hidden" in mc else config
         r = run_model(name, dataset, cfg, mc, a.splits.split(","), cap, fcap, out, log, a.command)
         (out / f"{label(name, mc)}.json").write_text(json.dumps(r, indent=1))
         log(f"wrote {out / (label(name, mc) + '.json')}")

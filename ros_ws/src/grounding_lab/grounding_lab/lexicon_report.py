@@ -436,17 +436,19 @@ def reading(res):
 
 
 def cost_table(res):
-    L = ["| lexicon | model | seeds | full run s (cap per stage) | held-out splits s (fold cap) |", "|---|---|---|---|---|"]
+    L = ["| lexicon | model | seeds | full run s (cap per stage) | held-out splits s (fold cap) | load at the end |",
+         "|---|---|---|---|---|---|"]
     total = 0.0
     for lex, by in sorted(res.items()):
         for lab, r in sorted(by.items()):
             splits = sum(sp.get("seconds", 0) for sp in r["splits"].values())
             total += r["seconds"]
+            load = r.get("machine", {}).get("load_1min_at_end")
             L.append(f"| {lex} | {lab} | {r['config']['seeds']} | {r['full_run_seconds']:.0f} ({r['max_epochs']}) | "
-                     f"{splits:.0f} ({r['fold_max_epochs']}) |")
-    return L + ["", f"Summed over these runs: {total / 60:.0f} minutes of wall time (they ran up to three at once under "
-                "nice 10 on a 2-core machine with other trainings beside them; compare "
-                "within the table only)."]
+                     f"{splits:.0f} ({r['fold_max_epochs']}) | {'-' if load is None else load} |")
+    return L + ["", f"Summed over these runs: {total / 60:.0f} minutes of wall time. Runs made at once share the "
+                "machine's cores, so a time compares only with others at a like load (the 1-minute load average "
+                "at a run's end, where it was recorded)."]
 
 
 def models_section(d):
