@@ -278,22 +278,42 @@ def tools_per_word(r):
     return r["tools_per_abstract_word"]
 
 
+SPLIT_TITLES = {"loo": "leave-one-out", "tool_pairs": "two tools' abstract commands held out"}
+
+
 def models_figure(res, path):
-    """Held-out command accuracy (leave-one-out) against tools per abstract word, one line per
-    model with 95% intervals, chance and each model's stage-II-only null (dashed)."""
+    """Held-out command accuracy against tools per abstract word, one panel per split (leave-one-out,
+    two-tool), one line per model with 95% intervals, chance and each model's stage-II-only null
+    (dashed)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    labels = sorted({lab for lex, by in res.items() if lex != "paper" for lab in by})
+    colour = {lab: f"C{i}" for i, lab in enumerate(labels)}
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    for ax, split in zip(axes, SPLIT_TITLES):
+        split_panel(ax, res, split, colour)
+    axes[0].set_ylabel("held-out command accuracy (%)")
+    handles = {}             # one legend for both panels: a model may be in one of them only
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    axes[1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def split_panel(ax, res, split, colour):
     lines = {}
     for lex, by in res.items():
         if lex == "paper":
             continue        # one tool per action: not a lexicon where the words must choose
         for lab, r in by.items():
-            sp = r["splits"].get("loo")
+            sp = r["splits"].get(split)
             if sp and sp.get("applicable"):
                 lines.setdefault(lab, []).append((tools_per_word(r), sp["intervals"]["held_out"]["command"],
                                                   sp["intervals"]["stage_II_only"]["command"], r["chance"]))
-    fig, ax = plt.subplots(figsize=(9, 4.8))
     chance_pts = {}
     for i, (lab, pts) in enumerate(sorted(lines.items())):
         pts.sort(key=lambda q: q[0])
@@ -301,8 +321,9 @@ def models_figure(res, path):
         m = np.array([q[1]["mean"] for q in pts])
         lo = m - np.clip([q[1]["ci95"][0] for q in pts], 0, 1)
         hi = np.clip([q[1]["ci95"][1] for q in pts], 0, 1) - m
-        line = ax.errorbar(x, 100 * m, yerr=100 * np.vstack([lo, hi]), marker="o", capsize=4, label=f"{lab} held out")
-        ax.plot(x, [100 * q[2]["mean"] for q in pts], ls="--", marker="x", ms=9, color=line[0].get_color(),
+        ax.errorbar(x, 100 * m, yerr=100 * np.vstack([lo, hi]), marker="o", capsize=4, color=colour[lab],
+                    label=f"{lab} held out")
+        ax.plot(x, [100 * q[2]["mean"] for q in pts], ls="--", marker="x", ms=9, color=colour[lab],
                 alpha=0.7, label=f"{lab} null (before abstract words)")
         for q in pts:
             chance_pts[q[0]] = q[3]
@@ -321,12 +342,8 @@ def models_figure(res, path):
     ax.set_xticklabels(["6", "12", "24", "48"])
     ax.set_xlim(4.5, 60)
     ax.set_ylim(0, 100)
+    ax.set_title(SPLIT_TITLES[split], fontsize=10)
     ax.set_xlabel("tools per abstract word (many-to-many lexicons)")
-    ax.set_ylabel("held-out command accuracy, leave-one-out (%)")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _mean(r, split, cond, measure="command"):
@@ -360,7 +377,7 @@ def goals_table(res):
                         f"{ci(i['held_out']['pair'])}, class {ci(i['held_out']['class'])}; its generator's basic "
                         f"commands after stage II {ci(r['full_run']['intervals']['after_II_basic'])}, stage II "
                         f"converged {r['full_run']['stages'][1]['converged']}/{r['full_run']['stages'][1]['networks']} "
-                        f"at the cap of {r['max_epochs']}")
+                        f"within the cap of {r['max_epochs']}")
         L.append(f"| {what} | {goal} | {lab} | {measured} | **{'met' if ok else 'not shown'}** |")
     return L
 
@@ -458,8 +475,8 @@ def models_section(d):
     models_figure(res, Path(d) / "models.png")
     L = ["## Every model on held-out commands", "",
          "![held-out accuracy against tools per abstract word](models.png)", "",
-         "Held-out command accuracy (leave-one-out) against the number of tools each abstract word is heard with, "
-         "one line per model (mean, 95% t-interval over seeds), each model's null before any abstract word "
+         "Held-out command accuracy against the number of tools each abstract word is heard with (left: "
+         "leave-one-out; right: two tools' abstract commands held out), one line per model (mean, 95% t-interval over seeds), each model's null before any abstract word "
          "(dashed) and chance. Made by `python -m grounding_lab.compose` (docs/models.md); every model goes "
          "through the same evaluation. Points of lexicons not run are absent.", "",
          "### Goals", ""] + goals_table(res) + ["", "### What the figures say", ""] + reading(res) + [""]
@@ -485,7 +502,10 @@ def models_section(d):
             rows = split_table(by, split)
             if len(rows) > 2:
                 L += [f"Held out, {split} (nulls and ablations on the same trials):", ""] + rows + [""]
-                L += paired_models(by, split) + [""]
+                L += paired_models(by, split)
+                for ref in sorted(lab for lab in by if lab.startswith("jordan_h")):     # the size controls
+                    L += [q for q in paired_models(by, split, ref) if not q.startswith("- jordan")]
+                L += [""]
                 for lab, r in sorted(by.items()):
                     sp = r["splits"].get(split)
                     if sp and sp.get("applicable"):
