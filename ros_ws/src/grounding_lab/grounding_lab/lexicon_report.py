@@ -440,10 +440,12 @@ def reading(res):
                              "never-heard command (negative transfer).")
                 elif sp["verdict"]["command"]:
                     pair = i["held_out"]["pair"]["mean"]
+                    bound = (f"its generator's basic commands after stage II: {pct(gen)} (a held-out command can only "
+                             "be as right as the movement the generator makes for the basic command it is carried to)"
+                             if r["model"] == "transfer" else f"its basic commands after stage II: {pct(gen)}")
                     L.append(f"- {lex}, {split}, {lab}: held out {pct(held)} beats every null. Pair accuracy "
-                             f"{pct(pair)} (the right one of the tool's actions), command accuracy {pct(held)}; its "
-                             f"generator's basic commands after stage II: {pct(gen)} (a held-out command can only be "
-                             "as right as the movement the generator makes for the basic command it is carried to).")
+                             f"{pct(pair)} (the right one of the tool's actions), command accuracy {pct(held)}; "
+                             f"{bound}.")
                 else:
                     few = (f" With {below['n']} seeds the smallest two-sided Wilcoxon p is {2 / 2 ** below['n']:.3g}, "
                            "so no difference can be shown." if below["n"] <= 5 else "")
