@@ -400,8 +400,9 @@ def split_table(by, split):
     return L
 
 
-def paired_models(by, split, ref="jordan"):
-    """Each model against the reference jordan, held-out command accuracy, seed k against seed k."""
+def paired_models(by, split, ref="jordan", skip=()):
+    """Each model (but those in `skip`) against the reference `ref`, held-out command accuracy, seed k
+    against seed k."""
     from .stats import paired_test
     if ref not in by or not by[ref]["splits"].get(split, {}).get("applicable"):
         return []
@@ -409,7 +410,7 @@ def paired_models(by, split, ref="jordan"):
     L = []
     for lab, r in sorted(by.items()):
         sp = r["splits"].get(split)
-        if lab == ref or not sp or not sp.get("applicable"):
+        if lab == ref or lab in skip or not sp or not sp.get("applicable"):
             continue
         if r["config"]["first_seed"] != by[ref]["config"]["first_seed"]:
             continue
@@ -478,9 +479,10 @@ def models_section(d):
     L = ["## Every model on held-out commands", "",
          "![held-out accuracy against tools per abstract word](models.png)", "",
          "Held-out command accuracy against the number of tools each abstract word is heard with (left: "
-         "leave-one-out; right: two tools' abstract commands held out), one line per model (mean, 95% t-interval over seeds), each model's null before any abstract word "
-         "(dashed) and chance. Made by `python -m grounding_lab.compose` (docs/models.md); every model goes "
-         "through the same evaluation. Points of lexicons not run are absent.", "",
+         "leave-one-out; right: two tools' abstract commands held out), one line per model (mean, 95% "
+         "t-interval over seeds), each model's null before any abstract word (dashed) and chance. Made by "
+         "`python -m grounding_lab.compose` (docs/models.md); every model goes through the same evaluation. "
+         "Points of lexicons not run are absent.", "",
          "### Goals", ""] + goals_table(res) + ["", "### What the figures say", ""] + reading(res) + [""]
     for lex, by in sorted(res.items()):
         any_r = next(iter(by.values()))
@@ -505,8 +507,9 @@ def models_section(d):
             if len(rows) > 2:
                 L += [f"Held out, {split} (nulls and ablations on the same trials):", ""] + rows + [""]
                 L += paired_models(by, split)
-                for ref in sorted(lab for lab in by if lab.startswith("jordan_h")):     # the size controls
-                    L += [q for q in paired_models(by, split, ref) if not q.startswith("- jordan")]
+                jordans = [lab for lab in by if by[lab]["model"] == "jordan"]
+                for ref in sorted(lab for lab in jordans if lab != "jordan"):      # the size controls
+                    L += paired_models(by, split, ref, skip=jordans)
                 L += [""]
                 for lab, r in sorted(by.items()):
                     sp = r["splits"].get(split)
