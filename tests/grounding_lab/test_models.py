@@ -178,3 +178,24 @@ def test_a_family_setting_in_the_model_list_names_its_run(m2m):
                       ("transfer:depth=2", "no setting")):
         with pytest.raises(ValueError, match=says):
             compose.model_list(bad, Layout.of(d), d, cfg)
+
+
+SOURCES = Path(__file__).resolve().parents[2] / "ros_ws" / "src"
+FAMILY_MODULES = {SOURCES / "grounding_lab" / "grounding_lab" / "models" / f"{n}.py" for n in models.FAMILIES}
+
+
+def test_no_code_outside_a_family_asks_which_family_it_is():
+    """Shared code (evaluation, nulls, splits, reports, checkpoints, the live node, the viewer) asks a
+    family's module (models.trait, its functions) instead of comparing its name with a literal."""
+    names = "|".join(models.FAMILIES)
+    asks = __import__("re").compile(rf"""(==|!=)\s*["']({names})["']|["']({names})["']\s*(==|!=)""")
+    found = [f"{p.relative_to(SOURCES)}:{i}: {line.strip()}" for p in sorted(SOURCES.rglob("*.py"))
+             if p not in FAMILY_MODULES for i, line in enumerate(p.read_text().splitlines(), 1) if asks.search(line)]
+    assert not found, "\n".join(found)
+
+
+def test_traits_default_where_a_family_is_silent():
+    assert models.trait("jordan", "PAPER_FORMAT") and not models.trait("mtrnn", "PAPER_FORMAT")
+    assert models.trait("transfer", "CARRIED_TO_BASIC") and not models.trait("jordan", "CARRIED_TO_BASIC")
+    assert models.model_config("jordan", config=get_preset("default", hidden=21))["hidden"] == 21
+    assert models.model_config("transfer", config=get_preset("default", hidden=21))["hidden"] == 13

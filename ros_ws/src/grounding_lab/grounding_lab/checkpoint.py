@@ -114,8 +114,9 @@ def export_weights(path, stage=3, out=None, blob=None):
     st, n = blob["stages"][stage - 1], blob["normalisation"]
     best = blob["best_seed"] if blob["best_seed"] is not None else blob["seeds"][0]
     out = numpy_net.weights_path(path) if out is None else Path(out)
+    from . import models
     name, mc = model_of(blob)
-    if name != "jordan":
+    if not models.trait(name, "PAPER_FORMAT"):
         numpy_net.save_model(out, name, mc, {k: v.double().numpy() for k, v in stage_params(blob, stage).items()},
                              blob["seeds"], best, stage, np.array(n["lower"], float), np.array(n["upper"], float),
                              blob["action_words"], blob["object_words"], blob["lexicon_sha256"],

@@ -99,21 +99,14 @@ def shuffled(dataset, held, seed):
     return out
 
 
-_GENERATORS = {}      # jordan's stages I, II per (data, config, hidden): the transfer model's generator
-
-
 def full_run(name, dataset, config, mc, lower, upper, max_epochs, out_dir=None, extra=None):
     """Stages I-III of every seed; [init params, after I, after II, after III] and the records."""
     fam = models.get(name)
     layout = Layout.of(dataset)
-    data_args = {} if name == "jordan" else dict(dataset=dataset, lower=lower, upper=upper)
-    init = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), **data_args)
+    init = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), dataset=dataset,
+                    lower=lower, upper=upper)
     t0 = time.perf_counter()
-    gen_key = (dataset["lexicon_sha256"], repr(config), mc["hidden"] if "hidden" in mc else None, max_epochs)
-    shared = {"generator_stages": _GENERATORS[gen_key]} if name == "transfer" and gen_key in _GENERATORS else {}
-    stages = fam.train_stages(dataset, config, mc, lower, upper, max_epochs, **shared)
-    if name == "jordan":
-        _GENERATORS[gen_key] = stages[:2]
+    stages = fam.train_stages(dataset, config, mc, lower, upper, max_epochs)
     seconds = time.perf_counter() - t0
     if out_dir is not None:
         save_run(out_dir, name, mc, config, dataset, lower, upper, stages, extra)
@@ -127,7 +120,7 @@ def save_run(out_dir, name, mc, config, dataset, lower, upper, stages, extra=Non
     blobs = [{"params": {k: v.double() for k, v in r.params.items()}, "epochs": np.asarray(r.epochs).tolist(),
               "converged": np.asarray(r.converged).tolist(),
               "mse_end": None if r.mse_end is None else np.asarray(r.mse_end).tolist()} for r in stages]
-    if name == "jordan":
+    if models.trait(name, "PAPER_FORMAT"):
         for b in blobs:
             b.update(w_in=b["params"]["w_in"], w_out=b["params"]["w_out"])
     best = seeds[int(np.argmin(stages[-1].mse_end))] if stages[-1].mse_end is not None else seeds[0]
@@ -307,13 +300,12 @@ def model_list(spec, layout, dataset, config):
         name, overrides = parse_model(item)
         mc = models.model_config(name, overrides, config=config)
         out.append((name, mc))
-        fam = models.get(name)
-        extra = {} if name == "jordan" else dict(dataset=dataset, lower=np.zeros(layout.n_joint),
-                                                 upper=np.ones(layout.n_joint))
-        sizes[label(name, mc)] = models.n_params(fam.init(config, mc, layout, [0], torch.float64, **extra))
+        sizes[label(name, mc)] = models.n_params(models.get(name).init(
+            config, mc, layout, [0], torch.float64, dataset=dataset, lower=np.zeros(layout.n_joint),
+            upper=np.ones(layout.n_joint)))
     if "jordan_matched" in spec.split(","):
-        h = models.jordan.hidden_matching(layout, max(sizes.values()))
-        out.append(("jordan", dict(models.model_config("jordan", config=config), hidden=h)))
+        h = models.get(models.REFERENCE).hidden_matching(layout, max(sizes.values()))
+        out.append((models.REFERENCE, dict(models.model_config(models.REFERENCE, config=config), hidden=h)))
     return out
 
 

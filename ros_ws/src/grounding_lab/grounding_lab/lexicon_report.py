@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import models
+
 GOAL = 0.90      # the goal for held-out abstract commands, many-to-many lexicon
 
 
@@ -374,12 +376,21 @@ def goals_table(res):
         else:
             ok = held >= 0.90
             measured = (f"held out {ci(i['held_out']['command'])} ({r['config']['seeds']} seeds); pair "
-                        f"{ci(i['held_out']['pair'])}, class {ci(i['held_out']['class'])}; its generator's basic "
-                        f"commands after stage II {ci(r['full_run']['intervals']['after_II_basic'])}, stage II "
+                        f"{ci(i['held_out']['pair'])}, class {ci(i['held_out']['class'])}; {basic_name(r)} "
+                        f"after stage II {ci(r['full_run']['intervals']['after_II_basic'])}, stage II "
                         f"converged {r['full_run']['stages'][1]['converged']}/{r['full_run']['stages'][1]['networks']} "
                         f"within the cap of {r['max_epochs']}")
         L.append(f"| {what} | {goal} | {lab} | {measured} | **{'met' if ok else 'not shown'}** |")
     return L
+
+
+def carried_to_basic(r):
+    """Whether r's family carries a held-out command to a basic one (its module says)."""
+    return models.trait(r["model"], "CARRIED_TO_BASIC")
+
+
+def basic_name(r):
+    return "its generator's basic commands" if carried_to_basic(r) else "its basic commands"
 
 
 def split_table(by, split):
@@ -400,10 +411,11 @@ def split_table(by, split):
     return L
 
 
-def paired_models(by, split, ref="jordan", skip=()):
+def paired_models(by, split, ref=None, skip=()):
     """Each model (but those in `skip`) against the reference `ref`, held-out command accuracy, seed k
     against seed k."""
     from .stats import paired_test
+    ref = ref or models.REFERENCE
     if ref not in by or not by[ref]["splits"].get(split, {}).get("applicable"):
         return []
     base = by[ref]["splits"][split]["per_seed"]["held_out"]
@@ -443,7 +455,7 @@ def reading(res):
                     pair = i["held_out"]["pair"]["mean"]
                     bound = (f"its generator's basic commands after stage II: {pct(gen)} (a held-out command can only "
                              "be as right as the movement the generator makes for the basic command it is carried to)"
-                             if r["model"] == "transfer" else f"its basic commands after stage II: {pct(gen)}")
+                             if carried_to_basic(r) else f"its basic commands after stage II: {pct(gen)}")
                     L.append(f"- {lex}, {split}, {lab}: held out {pct(held)} beats every null. Pair accuracy "
                              f"{pct(pair)} (the right one of the tool's actions), command accuracy {pct(held)}; "
                              f"{bound}.")
@@ -507,9 +519,9 @@ def models_section(d):
             if len(rows) > 2:
                 L += [f"Held out, {split} (nulls and ablations on the same trials):", ""] + rows + [""]
                 L += paired_models(by, split)
-                jordans = [lab for lab in by if by[lab]["model"] == "jordan"]
-                for ref in sorted(lab for lab in jordans if lab != "jordan"):      # the size controls
-                    L += paired_models(by, split, ref, skip=jordans)
+                reference = [lab for lab in by if by[lab]["model"] == models.REFERENCE]
+                for ref in sorted(lab for lab in reference if lab != models.REFERENCE):      # the size controls
+                    L += paired_models(by, split, ref, skip=reference)
                 L += [""]
                 for lab, r in sorted(by.items()):
                     sp = r["splits"].get(split)

@@ -136,7 +136,7 @@ def train_model_run(config, out, model, model_config=None, dataset=None, hold_ou
     dataset = held_out_dataset(full, hold_out) if hold_out else full
     lower, upper = normalisation_limits(full, config)
     mc = models.model_config(model, model_config, config)
-    if model == "jordan":
+    if "hidden" in mc:      # the Config says the hidden size its checkpoint was trained with
         from dataclasses import replace
         config = replace(config, hidden=mc["hidden"])
     by_stage, stages, seconds = compose.full_run(model, dataset, config, mc, lower, upper, None, out,
@@ -192,7 +192,7 @@ def main(argv=None):
         p.error(f"--model: unknown model {a.model!r}; choose one of {', '.join(sorted(models.FAMILIES))}")
     try:
         mc = json.loads(a.model_config) if a.model_config else None
-        if a.model != "jordan" or mc or a.hold_out:
+        if not models.trait(a.model, "PAPER_FORMAT") or mc or a.hold_out:
             m = train_model_run(config, a.out, a.model, mc, hold_out=a.hold_out)
             print(f"{a.model} ({m['n_params']} parameters): closed-loop accuracy " + ", ".join(
                 f"{k} {v:.3f}" for k, v in m["closed_loop_accuracy_mean"].items()) +

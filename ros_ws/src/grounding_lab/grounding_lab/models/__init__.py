@@ -4,12 +4,24 @@ A model family is a module here with
 
     NAME, ANCHOR                       # its name (grounding_train --model NAME) and why it exists (docs/models.md)
     DEFAULTS                           # its own configuration (a dict; a checkpoint stores it)
-    init(config, model_config, layout, seeds, dtype) -> params    # {name: (S, ...) tensor}, seed k as alone
+    init(config, model_config, layout, seeds, dtype, dataset, lower, upper) -> params
+                                       # {name: (S, ...) tensor}, seed k as alone
     rollout(params, static, joints, closed_loop, layout, model_config)
         -> (outputs (T, S, N, n_out), hidden (T, S, N, H))
     train_stages(dataset, config, model_config, lower, upper, ...) -> [StageParams] for stages I..III
     train_stage3(params, groups, group_of, config, model_config, ...) -> StageParams   (held-out folds, nulls)
     numpy_step(p, x, carry) -> (outputs, hidden, carry)             # one seed, one step, no torch (live node)
+    ENGINE                             # what trains it (the benchmark names it)
+
+and, where it differs from the default, what the shared code asks of a family instead of its name:
+
+    CONFIG_SETTINGS = ()               # settings whose default is the Config's field of that name
+    PAPER_FORMAT = False               # checkpoints in the paper pipeline's layout (jordan)
+    CARRIED_TO_BASIC = False           # a held-out command is carried to a basic one (transfer): the
+                                       # report names the basic commands' accuracy as its bound
+    STAGE3_TRAINS = "every weight"     # what stage III trains
+    BEFORE_STAGE3 = None               # f(params, stage II patterns, model_config) -> params: what
+                                       # stage II leaves besides the weights (transfer's affordances)
 
 `static` is (S, N, n_in + 1) (words, features, bias; joints and state 0) and `joints`
 (S, N, 13, J) normalised: one pattern set per network, so seeds x folds x nulls train in one
@@ -26,6 +38,9 @@ import torch
 from . import jordan, mtrnn, transfer
 
 FAMILIES = {m.NAME: m for m in (jordan, transfer, mtrnn)}
+# The paper's network: every other family is tested against it, its size-matched control is it at
+# another hidden size, and a checkpoint that names no model (made before this interface) is it.
+REFERENCE = jordan.NAME
 
 
 def get(name):
@@ -34,12 +49,22 @@ def get(name):
     return FAMILIES[name]
 
 
+def trait(name, attribute):
+    """A family's answer to one of the optional questions above (its default where it has none)."""
+    return getattr(get(name), attribute, TRAITS[attribute])
+
+
+TRAITS = {"CONFIG_SETTINGS": (), "PAPER_FORMAT": False, "CARRIED_TO_BASIC": False, "STAGE3_TRAINS": "every weight",
+          "BEFORE_STAGE3": None}
+
+
 def model_config(name, overrides=None, config=None):
-    """The family's DEFAULTS with overrides; jordan's hidden size is the Config's."""
+    """The family's DEFAULTS with overrides; a setting in its CONFIG_SETTINGS defaults to the
+    Config's (jordan's hidden size)."""
     fam = get(name)
     mc = dict(fam.DEFAULTS)
-    if name == "jordan" and config is not None:
-        mc["hidden"] = config.hidden
+    if config is not None:
+        mc.update({k: getattr(config, k) for k in trait(name, "CONFIG_SETTINGS")})
     unknown = set(overrides or {}) - set(mc)
     if unknown:
         raise ValueError(f"model {name!r} has no setting(s) {sorted(unknown)}; it has {sorted(mc)}")

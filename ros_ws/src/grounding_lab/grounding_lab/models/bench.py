@@ -29,20 +29,18 @@ def measure(name, dataset, config, epochs):
     mc = models.model_config(name, config=config)
     lower, upper = normalisation_limits(dataset, config)
     layout = Layout.of(dataset)
-    extra = {} if name == "jordan" else dict(dataset=dataset, lower=lower, upper=upper)
-    params = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), **extra)
-    if name == "transfer":
-        pats2, _ = stage_patterns(dataset, config, 2, lower, upper)
-        params = fam.train_affordance(params, pats2, mc)
+    params = fam.init(config, mc, layout, seed_list(config), getattr(torch, config.dtype), dataset=dataset,
+                      lower=lower, upper=upper)
+    prepare = models.trait(name, "BEFORE_STAGE3")
+    if prepare is not None:
+        params = prepare(params, stage_patterns(dataset, config, 2, lower, upper)[0], mc)
     pats, cfg = stage_patterns(dataset, config, 3, lower, upper)
     cfg = replace(cfg, mse_threshold=-1.0, motor_mse_threshold=-1.0)
     t0 = time.perf_counter()
     fam.train_stage3(params, [pats], np.zeros(config.seeds, int), cfg, mc, epochs)
     seconds = time.perf_counter() - t0
     return {"seed_epochs_per_s": round(config.seeds * epochs / seconds, 1), "seconds": round(seconds, 2),
-            "trains": "the routing only (encoder, queries)" if name == "transfer" else "every weight",
-            "engine": "fused" if name == "jordan" else "torch autograd (models/torch_train.py)"
-            if name != "transfer" else "torch autograd, movement space (transfer.train_stage3)"}
+            "trains": models.trait(name, "STAGE3_TRAINS"), "engine": fam.ENGINE}
 
 
 def main(argv=None):

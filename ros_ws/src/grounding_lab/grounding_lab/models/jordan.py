@@ -14,9 +14,16 @@ from ..seed import init_weights
 NAME = "jordan"
 ANCHOR = "Stramandinoli, Marocco & Cangelosi 2017 (the paper this project implements)"
 DEFAULTS = {"hidden": 13}
+CONFIG_SETTINGS = ("hidden",)   # settings whose default is the Config's field of that name (--hidden of a preset)
+# Its checkpoints and exports keep the paper pipeline's layout (w_in, w_out per stage; numpy_net.save),
+# which every tool written before the model interface reads, and a plain `grounding_train` runs
+# that pipeline (train.train_run, with its progress and metrics).
+PAPER_FORMAT = True
+ENGINE = "fused"
 
 
-def init(config, model_config, layout, seeds, dtype):
+def init(config, model_config, layout, seeds, dtype, dataset=None, lower=None, upper=None):
+    """dataset, lower, upper: unused (the interface passes them to every family)."""
     w_in, w_out = init_weights(seeds, model_config["hidden"], config.init_range, dtype, layout.n_in, layout.n_out)
     return {"w_in": w_in, "w_out": w_out}
 

@@ -25,6 +25,7 @@ ANCHOR = "Zhong, Peniak, Tani, Ogata & Cangelosi 2019 (Autonomous Robots 43:1271
 DEFAULTS = {"fast": 16, "slow": 8, "tau_fast": 2.0, "tau_slow": 6.0}
 TRAINED = ("w", "w_out")
 SEED_OFFSET = 2_000_003
+ENGINE = "torch autograd (models/torch_train.py)"
 
 
 def init(config, model_config, layout, seeds, dtype, dataset=None, lower=None, upper=None):

@@ -42,6 +42,9 @@ DEFAULTS = {"hidden": 13, "channels": 8, "kernel": 3, "encoder_init": 0.3, "affo
             "routing_mse_threshold": 1e-6}
 ROUTING = ("w_enc", "b_enc", "q")
 SEED_OFFSET = 1_000_003        # the routing's initial weights come from their own generator
+CARRIED_TO_BASIC = True        # a held-out command is as right as the generator's basic command it is carried to
+ENGINE = "torch autograd, movement space (transfer.train_stage3)"
+STAGE3_TRAINS = "the routing only (encoder, queries)"
 
 
 def n_basic(dataset):
@@ -136,6 +139,9 @@ def train_affordance(params, patterns, model_config):
     return dict(params, w_aff=w.detach())
 
 
+BEFORE_STAGE3 = train_affordance     # the benchmark's stage III starts where stage II leaves it
+
+
 def _abstract_rows(pats):
     """Stage III's training set as the routing sees it: its abstract commands. The generator stays
     fixed in stage III, so the basic commands' movements cannot change (their error is the stage II
@@ -153,9 +159,7 @@ def _abstract_rows(pats):
 
 
 def train_stages(dataset, config, model_config, lower, upper, max_epochs=None, start=None, first_stage=1,
-                 group_datasets=None, group_of=None, generator_stages=None):
-    """generator_stages: jordan's StageParams of stages I and II for the same seeds and config (a jordan
-    run of the same sweep), instead of training the same generator again."""
+                 group_datasets=None, group_of=None):
     from .. import data as data_mod
     from ..stage_one import stage_patterns
     from ..trainer import seed_list
@@ -165,10 +169,8 @@ def train_stages(dataset, config, model_config, lower, upper, max_epochs=None, s
     p0 = init(config, model_config, layout, seeds, dtype, dataset, lower, upper)
     out = []
     if first_stage <= 2:
-        gen = generator_stages or jordan.train_stages(dataset, config, model_config, lower, upper, max_epochs, start,
-                                                      first_stage, last_stage=2)
-        import copy
-        gen = [copy.copy(r) for r in gen]
+        gen = jordan.train_stages(dataset, config, model_config, lower, upper, max_epochs, start, first_stage,
+                                  last_stage=2)
         for r in gen:
             p = dict(start or p0, w_in=r.params["w_in"], w_out=r.params["w_out"])
             r.params = p
