@@ -17,7 +17,7 @@
 #   scripts/generalise.sh --fold-epochs N  # full run: the held-out folds' cap per stage (600; 0: the preset's)
 #   scripts/generalise.sh --m2m-full-epochs N  # the many-to-many full run's cap (default 1500; 0: the preset's)
 #   scripts/generalise.sh --models-only    # only the model families (then the report)
-#   scripts/generalise.sh --models LIST    # which families (default jordan,transfer,mtrnn,jordan_matched)
+#   scripts/generalise.sh --models LIST    # which families (default jordan,transfer,transfer:hidden=40,mtrnn,jordan_matched)
 #   scripts/generalise.sh --seeds N        # the model families' seeds (default 25)
 #   scripts/generalise.sh --model-fold-epochs N  # their held-out folds' stage III cap (default 3000)
 #   scripts/generalise.sh --address ADDR   # the model families' tasks on a running Ray cluster (docs/sweeps.md)
@@ -25,7 +25,7 @@
 set -euo pipefail
 usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; }
 quick=0; out=""; report_only=0; fold_cap=600; m2m_cap=1500; models_only=0
-model_list=jordan,transfer,mtrnn,jordan_matched; model_seeds=25; model_fold_cap=3000; ray_args=()
+model_list=jordan,transfer,transfer:hidden=40,mtrnn,jordan_matched; model_seeds=25; model_fold_cap=3000; ray_args=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;

@@ -313,7 +313,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description="every model family on held-out abstract commands, nulls on the same "
                                 "trials, paired tests over seeds -> OUT/<model>.json")
     p.add_argument("--data", default="data/dataset_many_to_many.json")
-    p.add_argument("--models", default="jordan,transfer,mtrnn,jordan_matched",
+    p.add_argument("--models", default="jordan,transfer,transfer:hidden=40,mtrnn,jordan_matched",
                    help="families, comma-separated; NAME:KEY=VALUE sets one of its own settings (transfer:hidden=40)")
     p.add_argument("--out", required=True)
     p.add_argument("--seeds", type=int, default=25)
