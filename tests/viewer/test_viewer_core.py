@@ -218,9 +218,13 @@ def test_status_lines_and_the_log_drop_the_trajectory():
     assert status_line({'state': 'rejected', 'reason': 'empty command'}) == 'rejected: empty command'
     log = StatusLog(keep=2)
     for n in range(3):
-        log.add({'state': 'done', 'command': f'C{n}', 'stamp': n, 'executed_rad': [[0.0] * 7]})
+        log.add({'state': 'done', 'command': f'C{n}', 'stamp': n, 'nearest_action': 'CHOP',
+                 'executed_rad': [[0.0] * 7]})
     assert [e['command'] for e in log.view()['log']] == ['C1', 'C2']
+    assert log.view()['log'][-1]['line'] == 'done \u2192 CHOP'
     assert 'executed_rad' not in log.view()['log'][0]
+    accepted = log.add({'state': 'accepted', 'command': 'USE KNIFE', 'grip': 'power'})
+    assert accepted['line'] == 'accepted (power grip)'   # the page shows the line as worded here
 
 
 def test_trajectory_view_pairs_executed_with_the_nearest_trained():

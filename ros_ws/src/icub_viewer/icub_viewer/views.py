@@ -173,6 +173,7 @@ class StatusLog:
 
     def add(self, status: dict) -> dict:
         entry = {k: status[k] for k in STATUS_FIELDS if k in status}
+        entry['line'] = status_line(status)   # worded once, here: the page shows it as it is
         self.entries.append(entry)
         return entry
 
@@ -189,6 +190,8 @@ def status_line(status: dict) -> str:
         return f'done \u2192 {status.get("nearest_action")}'
     if state == 'rejected':
         return f'rejected: {status.get("reason", "")}'
+    if state == 'accepted' and 'grip' in status:
+        return f'accepted ({status["grip"]} grip)'
     return str(state)
 
 

@@ -109,16 +109,6 @@ function paintPicture(picture) {
 }
 
 // --- words -------------------------------------------------------------------------------
-function statusLine(s) {
-  switch (s.state) {
-    case 'executing': return `executing ${s.step} of ${s.steps}`;
-    case 'done': return `done \u2192 ${s.nearest_action}`;
-    case 'rejected': return `rejected: ${s.reason}`;
-    case 'accepted': return `accepted (${s.grip} grip)`;
-    default: return s.state;
-  }
-}
-
 function quoted(command) { return command === '' ? '(empty command)' : `"${command}"`; }
 
 const handlers = {
@@ -159,14 +149,14 @@ const handlers = {
     list.replaceChildren(...log.slice(-14).reverse().map(s => {
       const li = document.createElement('li');
       li.className = s.state;
-      li.textContent = `${new Date(s.stamp * 1000).toLocaleTimeString()} ${quoted(s.command)}: ${statusLine(s)}`;
+      li.textContent = `${new Date(s.stamp * 1000).toLocaleTimeString()} ${quoted(s.command)}: ${s.line}`;
       return li;
     }));
     const now = $('status-now');
     const last = m.log[m.log.length - 1];
     if (!last) return;
     now.className = 'headline ' + last.state;
-    now.textContent = last.state === 'ready' ? 'ready: the robot is heard' : `${quoted(last.command)}: ${statusLine(last)}`;
+    now.textContent = last.state === 'ready' ? 'ready: the robot is heard' : `${quoted(last.command)}: ${last.line}`;
   },
   trajectory(m) {
     const dtw = m.dtw_to_nearest === undefined ? '' : ` (DTW ${Number(m.dtw_to_nearest).toFixed(3)})`;
