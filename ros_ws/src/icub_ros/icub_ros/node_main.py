@@ -17,6 +17,7 @@ after the executor has stopped waiting. A further signal during that shutdown is
 """
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
@@ -33,6 +34,10 @@ from rclpy.signals import SignalHandlerOptions
 from . import realtime, transport
 
 SPIN_SLICE_S = 0.1  # a stop signal is acted on within this
+# A teardown still running after this long is stuck (in DDS, as seen once under load with no
+# trace of where): every thread's stack goes to stderr and the process exits 1, so the log says
+# where it hung instead of a supervisor's SIGKILL saying nothing.
+SHUTDOWN_LIMIT_S = 15.0
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 EXECUTOR_VARIABLE = 'ICUB_ROS_EXECUTOR'
 EXECUTORS = {'events': EventsExecutor, 'single': SingleThreadedExecutor}
@@ -151,11 +156,13 @@ def run(node_factory: Callable[[], Node], name: str, args=None, executor: str = 
         # From here on, further signals are ignored: the shutdown below is short and bounded.
         for sig in STOP_SIGNALS:
             signal.signal(sig, signal.SIG_IGN)
+        faulthandler.dump_traceback_later(SHUTDOWN_LIMIT_S, exit=True)
         if node is not None:
             if stop:
                 node.get_logger().info(f'stopping on {signal.Signals(stop.signal).name}')
             node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
     return 0
 
 
