@@ -37,7 +37,7 @@ SPIN_SLICE_S = 0.1  # a stop signal is acted on within this
 # A teardown still running after this long is stuck (in DDS, as seen once under load with no
 # trace of where): every thread's stack goes to stderr and the process exits 1, so the log says
 # where it hung instead of a supervisor's SIGKILL saying nothing.
-SHUTDOWN_LIMIT_S = 15.0
+SHUTDOWN_LIMIT_S = 8.0   # under run_graph.sh's 10 s before its SIGKILL
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 EXECUTOR_VARIABLE = 'ICUB_ROS_EXECUTOR'
 EXECUTORS = {'events': EventsExecutor, 'single': SingleThreadedExecutor}
