@@ -11,10 +11,11 @@ import torch
 from grounding_lab import grow_network as grow
 from grounding_lab.config import get_preset
 from grounding_lab.data import Layout, check_words, load_dataset, normalisation_limits, stage_sequences
+from grounding_lab.grow_network import as_run, trials
 from grounding_lab.patterns import build_patterns
 from grounding_lab.scoring import run as roll
 from grounding_lab.seed import init_weights
-from grounding_lab.stage4 import as_run, new_actions, trials
+from grounding_lab.stage4 import new_actions
 from grounding_lab.stages import train_stages
 
 SEEDS = [0, 1, 2]

@@ -31,8 +31,7 @@ def m2m():
 
 def init(name, d, cfg, lo, hi, seeds=(0, 1)):
     mc = models.model_config(name, config=cfg)
-    extra = {} if name == "jordan" else dict(dataset=d, lower=lo, upper=hi)
-    return models.get(name).init(cfg, mc, Layout.of(d), list(seeds), torch.float64, **extra), mc
+    return models.get(name).init(cfg, mc, Layout.of(d), list(seeds), torch.float64, dataset=d, lower=lo, upper=hi), mc
 
 
 @pytest.mark.parametrize("name", sorted(models.FAMILIES))
@@ -199,3 +198,39 @@ def test_traits_default_where_a_family_is_silent():
     assert models.trait("transfer", "CARRIED_TO_BASIC") and not models.trait("jordan", "CARRIED_TO_BASIC")
     assert models.model_config("jordan", config=get_preset("default", hidden=21))["hidden"] == 21
     assert models.model_config("transfer", config=get_preset("default", hidden=21))["hidden"] == 13
+
+
+PAPER = ROOT / "data" / "dataset_v1.json"
+
+
+@pytest.mark.parametrize("name", sorted(models.FAMILIES))
+def test_stage_iv_teaches_words_added_later_to_every_model(name):
+    """Stage IV through the interface: a base trained without the new actions learns them (its
+    error on the new words' sequences falls), and stage4 scores every condition for the family."""
+    from grounding_lab import stage4
+    if not PAPER.is_file():
+        pytest.skip("data/dataset_v1.json is absent")
+    d = load_dataset(PAPER)
+    cfg = replace(get_preset("default", data_path=str(PAPER)), seeds=2, max_epochs=60)
+    lo, hi = normalisation_limits(d, cfg)
+    mc = models.model_config(name, config=cfg)
+    new = stage4.new_actions(d)
+    base = models.get(name).train_stages(stage4.split_dataset(d, new), cfg, mc, lo, hi)
+    taught = build_patterns(d, [s for s in stage_sequences(d, (1, 2, 3)) if s["action"] in new], cfg, lo, hi)
+    r = models.train_stage4(name, base[-1].params, d, [taught], np.zeros(2, int), cfg, mc, lo, hi)
+    assert np.all(r.mse_end < r.mse_start)
+    if "_moves" in base[-1].params:       # a family that keeps the recorded movements gets the new ones
+        rows = [i for i, a in enumerate(d["lexicon"]["actions"]) if a["name"] in new]
+        assert float(base[-1].params["_moves"][:, rows].abs().max()) == 0.0
+        recorded = models.get(name).movements(d, lo, hi, r.params["_moves"].dtype)[rows]
+        assert float(recorded.abs().sum()) > 0.0 and torch.equal(r.params["_moves"][0, rows], recorded)
+    got = stage4.run_all(PAPER, None, seeds=2, max_epochs=30, model=name, log=lambda m: None)
+    assert got["model"] == name and got["label"] == name
+    assert {len(v) for v in got["per_seed"].values()} == {2}
+    assert stage4.out_name(got["label"]) == ("stage4.json" if name == models.REFERENCE else f"stage4_{name}.json")
+
+
+def test_the_generalise_sweep_runs_stage_iv_for_every_family():
+    from grounding_lab import sweep
+    names = [t.name for t in sweep.generalise_tasks(True, 0, 0, "12")]
+    assert "stage4" in names and all(f"stage4.{n}" in names for n in models.FAMILIES if n != models.REFERENCE)

@@ -21,7 +21,8 @@ def test_every_model_runs_held_out_and_the_report_opens_with_the_figure(tmp_path
     assert "sweep: done 5/5" in log
     m2m = out / "models" / "many_to_many"
     labels = sorted(p.stem for p in m2m.glob("*.json"))
-    assert labels[0] == "jordan" and labels[1].startswith("jordan_h") and labels[2:] == ["mtrnn", "transfer", "transfer_h40"], labels
+    assert labels[0] == "jordan" and labels[1].startswith("jordan_h"), labels
+    assert labels[2:] == ["mtrnn", "transfer", "transfer_h40"], labels
     for lab in labels:
         r = json.loads((m2m / f"{lab}.json").read_text())
         loo = r["splits"]["loo"]

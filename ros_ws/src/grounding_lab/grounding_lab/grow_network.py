@@ -267,9 +267,23 @@ def old_output_change(base, grown, old_data, dataset, config, lower, upper):
     return float((y1[..., cols] - y0).abs().max())
 
 
+def trials(run, stage, seqs):
+    """(S,) share of these commands right closed loop (measures.accuracy's rule) after `stage`."""
+    from . import measures
+    _, s, _, _ = measures.accuracy(run, stage, seqs)
+    return (s["correct_all"] & s["correct_class"]).mean(1)
+
+
+def as_run(blob_base, stages, dataset):
+    """An evaluate.Run of Jordan weights [(w_in, w_out)] per stage, under blob_base's config."""
+    from .evaluate import Run
+    return Run(None, blob=dict(blob_base, stages=[{"w_in": w.double(), "w_out": v.double()} for w, v in stages]),
+               dataset=dataset)
+
+
 def measure(data_path, quick=False, seeds=None, max_epochs=None, log=print):
     from .generalisation import pin_fused_libraries
-    from .stage4 import as_run, new_actions, trials
+    from .stage4 import new_actions
     from .stages import train_stages
     from .trainer import seed_list
     pin_fused_libraries()

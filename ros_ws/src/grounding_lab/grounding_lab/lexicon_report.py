@@ -3,7 +3,7 @@
     python -m grounding_lab.lexicon_report results/generalisation
 
 Reads DIR/paper/generalisation.json, DIR/many_to_many/generalisation.json,
-DIR/stage4/stage4.json and DIR/growth/growth.json (any that exist) and writes DIR/report.md.
+DIR/stage4/stage4*.json (one per model) and DIR/growth/growth.json (any that exist) and writes DIR/report.md.
 Every number is read from those files; a missing file is reported as not run.
 """
 import json
@@ -109,25 +109,39 @@ def generalisation_section(name, g):
     return L
 
 
-def stage4_section(s):
-    if s is None:
-        return ["### Words learned later (stage IV)", "", "Not run.", ""]
-    i, t = s["intervals"], s["tests"]
-    L = ["### Words learned later (stage IV)", "",
-         f"New actions {', '.join(s['new_actions'])}; new words {', '.join(s['new_words'])}; "
-         f"{s['config']['seeds']} seeds. Stage IV sets: {s['stage_IV_sets']} sequences; converged "
-         f"{s['stage_IV_converged']}, median epochs {s['stage_IV_epochs_median']}. From scratch: "
-         f"{s['from_scratch_source']}.", "",
-         "| condition | new commands | old commands | forgetting (old: base - after) |", "|---|---|---|---|",
-         f"| base (old words only, before IV) | {ci(i['base_new'])} | {ci(i['base_old'])} | |",
-         f"| stage IV without rehearsal | {ci(i['without_rehearsal_new'])} | {ci(i['without_rehearsal_old'])} | "
-         f"{ci(i['without_rehearsal_forgetting'], share=False)} |",
-         f"| stage IV with rehearsal | {ci(i['with_rehearsal_new'])} | {ci(i['with_rehearsal_old'])} | "
-         f"{ci(i['with_rehearsal_forgetting'], share=False)} |",
-         f"| from scratch (all words, stages I-III) | {ci(i['from_scratch_new'])} | {ci(i['from_scratch_old'])} | |",
-         "", "Paired Wilcoxon tests over seeds:", ""]
-    L += [f"- {k.replace('_', ' ')}: {p(v)}" for k, v in t.items()]
-    return L + [""]
+def stage4_results(d):
+    """Every stage IV result in DIR/stage4 (stage4.json: the reference model; stage4_<label>.json:
+    the others), by label, the reference first."""
+    out = {}
+    for f in sorted((d / "stage4").glob("stage4*.json")):
+        r = load(f)
+        out[r.get("label", models.REFERENCE)] = r      # a result made before the interface: the reference's
+    return dict(sorted(out.items(), key=lambda kv: (kv[0] != models.REFERENCE, kv[0])))
+
+
+def stage4_section(results):
+    L = ["### Words learned later (stage IV)", ""]
+    if not results:
+        return L + ["Not run.", ""]
+    first = next(iter(results.values()))
+    L += [f"New actions {', '.join(first['new_actions'])}; new words {', '.join(first['new_words'])} (paper lexicon). "
+          "Every model: `python -m grounding_lab.stage4 --model NAME` (the model interface's train_stage4).", ""]
+    for lab, s in results.items():
+        i, t = s["intervals"], s["tests"]
+        L += [f"#### {lab}" + (f" ({s['n_params']} parameters)" if "n_params" in s else ""), "",
+              f"{s['config']['seeds']} seeds, each stage capped at {s['config']['max_epochs']} epochs. Stage IV sets: "
+              f"{s['stage_IV_sets']} sequences; converged {s['stage_IV_converged']}, median epochs "
+              f"{s['stage_IV_epochs_median']}. From scratch: {s['from_scratch_source']}.", "",
+              "| condition | new commands | old commands | forgetting (old: base - after) |", "|---|---|---|---|",
+              f"| base (old words only, before IV) | {ci(i['base_new'])} | {ci(i['base_old'])} | |",
+              f"| stage IV without rehearsal | {ci(i['without_rehearsal_new'])} | {ci(i['without_rehearsal_old'])} | "
+              f"{ci(i['without_rehearsal_forgetting'], share=False)} |",
+              f"| stage IV with rehearsal | {ci(i['with_rehearsal_new'])} | {ci(i['with_rehearsal_old'])} | "
+              f"{ci(i['with_rehearsal_forgetting'], share=False)} |",
+              f"| from scratch (all words, stages I-III) | {ci(i['from_scratch_new'])} | {ci(i['from_scratch_old'])} | |",
+              "", "Paired Wilcoxon tests over seeds:", ""]
+        L += [f"- {k.replace('_', ' ')}: {p(v)}" for k, v in t.items()] + [""]
+    return L
 
 
 def growth_section(g):
@@ -165,7 +179,7 @@ def write(dirpath):
     if m2m is not None:
         L += [goal_line(m2m), ""]
     L += ["## Words learned later", ""]
-    L += stage4_section(load(d / "stage4" / "stage4.json"))
+    L += stage4_section(stage4_results(d))
     L += ["## Cost growth", ""]
     L += growth_section(load(d / "growth" / "growth.json"))
     (d / "report.md").write_text("\n".join(L) + "\n")

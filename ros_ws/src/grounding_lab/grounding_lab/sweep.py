@@ -243,9 +243,18 @@ def generalise_tasks(quick, fold_cap, m2m_cap, growth_sizes):
                                                          f"{sweep_task.OUT}/stage4", *size, "--scratch",
                                                          f"{sweep_task.OUT}/paper/runs/full/checkpoint.pt"),
                       (GENERALISE_DATA["paper"],), after=("paper.loo",), given=("paper/runs/full",)))
+    for name in other_families():          # stage IV of every other model family, trained from scratch too
+        tasks.append(Task(f"stage4.{name}", "grounding_lab.stage4", ("--data", GENERALISE_DATA["paper"], "--out",
+                                                                    f"{sweep_task.OUT}/stage4", "--model", name,
+                                                                    *size), (GENERALISE_DATA["paper"],)))
     tasks.append(Task("growth", "grounding_lab.growth", ("--out", f"{sweep_task.OUT}/growth", "--sizes", growth_sizes,
                                                          *size), ("data/lexicon.json",)))
     return tasks
+
+
+def other_families():
+    from . import models
+    return [n for n in models.FAMILIES if n != models.REFERENCE]
 
 
 def train_tasks(groups, seeds, max_epochs, data):

@@ -10,6 +10,7 @@ A model family is a module here with
         -> (outputs (T, S, N, n_out), hidden (T, S, N, H))
     train_stages(dataset, config, model_config, lower, upper, ...) -> [StageParams] for stages I..III
     train_stage3(params, groups, group_of, config, model_config, ...) -> StageParams   (held-out folds, nulls)
+    train_stage4(params, dataset, groups, ...) -> StageParams       # optional: new words learned later
     numpy_step(p, x, carry) -> (outputs, hidden, carry)             # one seed, one step, no torch (live node)
     ENGINE                             # what trains it (the benchmark names it)
 
@@ -82,6 +83,17 @@ class StageParams:
     mse_end: np.ndarray = None
     motor_mse_end: np.ndarray = None
     curve: np.ndarray = field(default=None)
+
+
+def train_stage4(name, params, dataset, groups, group_of, config, model_config, lower, upper, max_epochs=None):
+    """Stage IV: networks that have learned stages I-III learn words added later, network k on
+    groups[group_of[k]] (the new words' sequences, with or without the old ones rehearsed); dataset
+    holds them. A family whose stage III trains every weight on whatever it is given learns them
+    the same way (jordan, mtrnn); one that differs has its own train_stage4 (transfer)."""
+    fam = get(name)
+    if hasattr(fam, "train_stage4"):
+        return fam.train_stage4(params, dataset, groups, group_of, config, model_config, lower, upper, max_epochs)
+    return fam.train_stage3(params, groups, group_of, config, model_config, max_epochs=max_epochs)
 
 
 def n_params(params, trained_only=True):

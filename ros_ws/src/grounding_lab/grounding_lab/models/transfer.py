@@ -52,11 +52,15 @@ def n_basic(dataset):
 
 
 def movements(dataset, lower, upper, dtype):
-    """(B, 13, J) the basic actions' recorded movements, normalised, lexicon order (stage II)."""
-    from ..data import normalise
+    """(B, 13, J) the basic actions' recorded movements, normalised, lexicon order (stage II). An
+    action the data set has no recording of (one learned later, stage IV) has none yet: zeros,
+    until train_stage4 reads its recording; the affordance model, never having heard its word
+    with a tool, gives it no weight meanwhile."""
+    from ..data import STEPS, normalise
     by = {s["action"]: s for s in dataset["sequences"] if s["stage"] == 2}
-    return torch.tensor(np.array([normalise(by[a["name"]]["joints_rad"], lower, upper)
-                                  for a in dataset["lexicon"]["actions"]]), dtype=dtype)
+    J = len(lower)
+    return torch.tensor(np.array([normalise(by[a["name"]]["joints_rad"], lower, upper) if a["name"] in by
+                                  else np.zeros((STEPS + 1, J)) for a in dataset["lexicon"]["actions"]]), dtype=dtype)
 
 
 def init(config, model_config, layout, seeds, dtype, dataset=None, lower=None, upper=None):
@@ -142,18 +146,52 @@ def train_affordance(params, patterns, model_config):
 BEFORE_STAGE3 = train_affordance     # the benchmark's stage III starts where stage II leaves it
 
 
-def _abstract_rows(pats):
-    """Stage III's training set as the routing sees it: its abstract commands. The generator stays
-    fixed in stage III, so the basic commands' movements cannot change (their error is the stage II
-    one) and only the abstract commands carry a gradient; the generator never hears an abstract
-    word, so their action-word output (which would name the abstract word) carries no error."""
+def train_stage4(params, dataset, groups, group_of, config, model_config, lower, upper, max_epochs=None):
+    """Words learned later, each part where stages I-III put it: the new actions' recordings join
+    the movements the routing chooses among; the generator learns each group's stage I and II
+    sequences as jordan does (its fused engine); the affordance model learns again which basic
+    words each group's stage II commands paired with which tool (a group without rehearsal holds
+    only the new ones, so it can forget the old pairs, as the generator can); the routing learns
+    the group's abstract commands. Converged: both the generator and the routing met their rules."""
+    from . import StageParams, select
+    dtype = params["w_in"].dtype
+    S = len(group_of)
+    moves = movements(dataset, lower, upper, dtype)
+    p = dict(params, _moves=moves.expand(S, *moves.shape).clone())
+    gen = jordan.train_stage3({"w_in": p["w_in"], "w_out": p["w_out"]}, [_rows(g, (1, 2)) for g in groups],
+                              group_of, config, model_config, max_epochs)
+    p.update(w_in=gen.params["w_in"], w_out=gen.params["w_out"])
+    w_aff = p["w_aff"].clone()
+    for g, pats in enumerate(groups):
+        nets = np.flatnonzero(np.asarray(group_of) == g)
+        if len(nets):
+            w_aff[nets] = train_affordance(select(p, nets), _rows(pats, (2,)), model_config)["w_aff"]
+    p["w_aff"] = w_aff
+    r = train_stage3(p, groups, group_of, config, model_config, max_epochs)
+    # the errors are the generator's (the movements made); epochs and converged count the routing too
+    return StageParams(r.params, np.asarray(gen.epochs) + np.asarray(r.epochs),
+                       np.asarray(gen.converged, bool) & np.asarray(r.converged, bool), gen.mse_start, gen.mse_end,
+                       gen.motor_mse_end)
+
+
+def _rows(pats, stages):
+    """The patterns of these stages only."""
     import copy
-    rows = [n for n, s in enumerate(pats.stage) if s == 3]
+    rows = [n for n, s in enumerate(pats.stage) if s in stages]
     p = copy.copy(pats)
     for k in ("static", "joints", "targets", "mask"):
         setattr(p, k, getattr(pats, k)[rows].clone())
     for k in ("names", "actions", "tools", "iterative", "stage"):
         setattr(p, k, [getattr(pats, k)[n] for n in rows])
+    return p
+
+
+def _abstract_rows(pats):
+    """Stage III's training set as the routing sees it: its abstract commands. The generator stays
+    fixed in stage III, so the basic commands' movements cannot change (their error is the stage II
+    one) and only the abstract commands carry a gradient; the generator never hears an abstract
+    word, so their action-word output (which would name the abstract word) carries no error."""
+    p = _rows(pats, (3,))
     p.mask[:, pats.layout.outputs["action"]] = 0.0
     return p
 
