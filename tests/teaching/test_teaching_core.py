@@ -303,3 +303,14 @@ def test_run_graph_starts_a_taught_checkpoint_with_the_data_set_it_carries(learn
     model, asked = chosen_model('', str(checkpoint))
     assert model.dataset == lesson.carried(checkpoint)
     assert ensure_checkpoint(asked, model.dataset) == checkpoint          # not the shipped model in its place
+
+
+def test_a_model_that_cannot_grow_is_refused_before_the_arm_moves():
+    """Only a Jordan net grows: a lesson on another family's checkpoint is one line, checked
+    before the demonstration (the node calls check_grows first)."""
+    held_out = ROOT / 'models' / 'held_out.pt'        # a transfer model
+    if not held_out.is_file():
+        pytest.skip('models/held_out.pt is absent')
+    lesson.check_grows(read(default_checkpoint()))   # the graph's default model grows
+    with pytest.raises(TeachError, match=r'^only a Jordan net grows, not a transfer model'):
+        lesson.check_grows(read(held_out))

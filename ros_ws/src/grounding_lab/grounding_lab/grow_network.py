@@ -177,6 +177,15 @@ def grow_word(w_in, w_out, layout, word, kind, seeds, abstract_words=(), init_ra
     return (*grow_weights(w_in, w_out, layout, new, seeds, init_range), new)
 
 
+def growth_refusal(blob):
+    """Why this checkpoint cannot grow (None when it can): growth adds units to a Jordan net's
+    W_in and W_out; another model family's parameters have no such rows here."""
+    if all("w_in" in st for st in blob["stages"]):
+        return None
+    return (f"only a Jordan net grows, not a {blob.get('model', 'jordan')} model: teach words to a "
+            "jordan checkpoint (the graph's default model)")
+
+
 def grow_checkpoint(blob, dataset):
     """A checkpoint's dict (checkpoint.read) grown to the layout of `dataset`, whose lexicon holds
     the network's words and at least one more: every stage's weights grown (grow_weights), the
@@ -188,9 +197,9 @@ def grow_checkpoint(blob, dataset):
         raise ValueError("every word of the data set's lexicon is already in the network: nothing to grow")
     config = blob["config"]
     stages = []
+    if growth_refusal(blob):
+        raise ValueError(growth_refusal(blob))
     for st in blob["stages"]:
-        if "w_in" not in st:
-            raise ValueError(f"only a Jordan net grows, not a {blob.get('model', 'jordan')} model")
         w_in, w_out = grow_weights(st["w_in"], st["w_out"], old, new, blob["seeds"], config["init_range"])
         stages.append(dict(st, w_in=w_in, w_out=w_out))
     names = input_units(new)

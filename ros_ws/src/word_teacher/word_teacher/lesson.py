@@ -65,6 +65,14 @@ class Learned:
     of: int | None = None
 
 
+def check_grows(blob: dict) -> None:
+    """TeachError when the running model cannot learn a word here (only a Jordan net grows)."""
+    from grounding_lab.grow_network import growth_refusal
+    reason = growth_refusal(blob)
+    if reason:
+        raise TeachError(reason)
+
+
 def learn(blob: dict, dataset: dict, word: str, seed, progress=None, rehearsal: bool = True) -> Learned:
     """The checkpoint `blob` (checkpoint.read) grown to `dataset` and stage IV learned by one
     seed ('best' or a number), with rehearsal (or, the null, without: the new sequences alone);

@@ -144,6 +144,7 @@ class WordTeacher(Node):
         dataset = self.current_dataset()
         request = check_words(request, dataset['lexicon'])
         blob = read(self.checkpoint)
+        lesson.check_grows(blob)    # before the arm moves: a lesson that cannot be learned changes nothing
         self.warm.join()
         lower, upper = blob['normalisation']['lower'], blob['normalisation']['upper']
         if request.trajectory:
