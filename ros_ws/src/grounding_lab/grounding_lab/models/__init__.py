@@ -31,12 +31,11 @@ evaluation, ablations (silencing input groups), nulls and reports need no per-mo
 they call `rollout` through `run` below. The lexicon's `iterative` field is never an input
 of any model (patterns.py builds the inputs from the words, the features and the joints).
 """
-from dataclasses import dataclass, field
-
 import numpy as np
 import torch
 
 from . import jordan, mtrnn, transfer
+from .params import StageParams, n_params, repeat, select, to  # noqa: F401  (the interface's names)
 
 FAMILIES = {m.NAME: m for m in (jordan, transfer, mtrnn)}
 # The paper's network: every other family is tested against it, its size-matched control is it at
@@ -73,18 +72,6 @@ def model_config(name, overrides=None, config=None):
     return mc
 
 
-@dataclass
-class StageParams:
-    """One stage's result for S networks: their parameters and per-network stopping record."""
-    params: dict
-    epochs: np.ndarray
-    converged: np.ndarray
-    mse_start: np.ndarray = None
-    mse_end: np.ndarray = None
-    motor_mse_end: np.ndarray = None
-    curve: np.ndarray = field(default=None)
-
-
 def train_stage4(name, params, dataset, groups, group_of, config, model_config, lower, upper, max_epochs=None):
     """Stage IV: networks that have learned stages I-III learn words added later, network k on
     groups[group_of[k]] (the new words' sequences, with or without the old ones rehearsed); dataset
@@ -94,25 +81,6 @@ def train_stage4(name, params, dataset, groups, group_of, config, model_config, 
     if hasattr(fam, "train_stage4"):
         return fam.train_stage4(params, dataset, groups, group_of, config, model_config, lower, upper, max_epochs)
     return fam.train_stage3(params, groups, group_of, config, model_config, max_epochs=max_epochs)
-
-
-def n_params(params, trained_only=True):
-    """Parameters of one network (one seed): every tensor's size past the seed dimension.
-    Buffers (names starting with '_', data the model keeps such as recorded movements) are not
-    parameters."""
-    return int(sum(v[0].numel() for k, v in params.items() if not (trained_only and k.startswith("_"))))
-
-
-def select(params, rows):
-    return {k: v[rows] for k, v in params.items()}
-
-
-def repeat(params, n):
-    return {k: v.repeat(n, *([1] * (v.dim() - 1))) for k, v in params.items()}
-
-
-def to(params, dtype):
-    return {k: v.to(dtype) for k, v in params.items()}
 
 
 def run(name, params, patterns, closed_loop=True, model_config=None):

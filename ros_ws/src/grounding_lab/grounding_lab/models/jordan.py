@@ -50,7 +50,7 @@ def rollout(params, static, joints, closed_loop, layout, model_config=None):
 
 
 def _stage_params(r):
-    from . import StageParams
+    from .params import StageParams
     return StageParams({"w_in": r.w_in, "w_out": r.w_out}, r.epochs, r.converged, r.mse_start, r.mse_end,
                        r.motor_mse_end, r.curve)
 

@@ -69,7 +69,7 @@ def rollout(params, static, joints, closed_loop, layout, model_config=None):
 
 
 def _train(params, groups, group_of, config, layout, max_epochs, closed_loop):
-    from . import StageParams
+    from .params import StageParams
     from .torch_train import pack, train
     dtype = params["w"].dtype
     static, joints, targets, mask, count = pack(groups, group_of, dtype)

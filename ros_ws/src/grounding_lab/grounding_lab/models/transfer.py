@@ -153,7 +153,7 @@ def train_stage4(params, dataset, groups, group_of, config, model_config, lower,
     words each group's stage II commands paired with which tool (a group without rehearsal holds
     only the new ones, so it can forget the old pairs, as the generator can); the routing learns
     the group's abstract commands. Converged: both the generator and the routing met their rules."""
-    from . import StageParams, select
+    from .params import StageParams, select
     dtype = params["w_in"].dtype
     S = len(group_of)
     moves = movements(dataset, lower, upper, dtype)
@@ -230,7 +230,7 @@ def train_stage3(params, groups, group_of, config, model_config, max_epochs=None
     threshold is the family's own: two actions of one tool differ by an MSE of the order of 1e-3
     (normalised joints), so the preset's 0.001 would accept a half-way blend of the two; at 1e-6 a
     blend holds at least about 98% of the right movement."""
-    from . import StageParams
+    from .params import StageParams
     from .torch_train import pack
     dtype = params["w_in"].dtype
     groups = [_abstract_rows(g) for g in groups]
