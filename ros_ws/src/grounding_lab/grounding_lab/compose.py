@@ -354,8 +354,8 @@ def main(argv=None):
     for name, mc in chosen:
         if label(name, mc) != a.only:
             continue
-        cfg = replace(config, hidden=mc["hidden"]) if "hidden" in mc else config
-        r = run_model(name, dataset, cfg, mc, a.splits.split(","), cap, fcap, out, log, a.command)
+        r = run_model(name, dataset, models.config_for(config, mc), mc, a.splits.split(","), cap, fcap, out, log,
+                      a.command)
         (out / f"{label(name, mc)}.json").write_text(json.dumps(r, indent=1))
         log(f"wrote {out / (label(name, mc) + '.json')}")
     return 0

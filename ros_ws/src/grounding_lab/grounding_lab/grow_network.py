@@ -180,9 +180,10 @@ def grow_word(w_in, w_out, layout, word, kind, seeds, abstract_words=(), init_ra
 def growth_refusal(blob):
     """Why this checkpoint cannot grow (None when it can): growth adds units to a Jordan net's
     W_in and W_out; another model family's parameters have no such rows here."""
+    from .checkpoint import model_of
     if all("w_in" in st for st in blob["stages"]):
         return None
-    return (f"only a Jordan net grows, not a {blob.get('model', 'jordan')} model: teach words to a "
+    return (f"only a Jordan net grows, not a {model_of(blob)[0]} model: teach words to a "
             "jordan checkpoint (the graph's default model)")
 
 
@@ -197,8 +198,9 @@ def grow_checkpoint(blob, dataset):
         raise ValueError("every word of the data set's lexicon is already in the network: nothing to grow")
     config = blob["config"]
     stages = []
-    if growth_refusal(blob):
-        raise ValueError(growth_refusal(blob))
+    refused = growth_refusal(blob)
+    if refused:
+        raise ValueError(refused)
     for st in blob["stages"]:
         w_in, w_out = grow_weights(st["w_in"], st["w_out"], old, new, blob["seeds"], config["init_range"])
         stages.append(dict(st, w_in=w_in, w_out=w_out))

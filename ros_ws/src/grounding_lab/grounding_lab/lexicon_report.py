@@ -467,9 +467,9 @@ def reading(res):
                              "never-heard command (negative transfer).")
                 elif sp["verdict"]["command"]:
                     pair = i["held_out"]["pair"]["mean"]
-                    bound = (f"its generator's basic commands after stage II: {pct(gen)} (a held-out command can only "
-                             "be as right as the movement the generator makes for the basic command it is carried to)"
-                             if carried_to_basic(r) else f"its basic commands after stage II: {pct(gen)}")
+                    bound = f"{basic_name(r)} after stage II: {pct(gen)}" + (
+                        " (a held-out command can only be as right as the movement the generator makes for the "
+                        "basic command it is carried to)" if carried_to_basic(r) else "")
                     L.append(f"- {lex}, {split}, {lab}: held out {pct(held)} beats every null. Pair accuracy "
                              f"{pct(pair)} (the right one of the tool's actions), command accuracy {pct(held)}; "
                              f"{bound}.")

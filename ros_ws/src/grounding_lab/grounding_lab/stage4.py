@@ -25,7 +25,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -77,8 +76,7 @@ def run_all(data_path, out, quick=False, scratch_checkpoint=None, log=print, mod
     sizes.update({k: v for k, v in (("seeds", seeds), ("max_epochs", max_epochs)) if v is not None})
     config = get_preset("default", data_path=str(data_path), **sizes)
     mc = models.model_config(name, model_config, config)
-    if "hidden" in mc:
-        config = replace(config, hidden=mc["hidden"])
+    config = models.config_for(config, mc)
     fam = models.get(name)
     lower, upper = normalisation_limits(dataset, config)        # the whole data set's, for every condition
     new = new_actions(dataset)

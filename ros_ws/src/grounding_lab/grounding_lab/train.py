@@ -136,9 +136,7 @@ def train_model_run(config, out, model, model_config=None, dataset=None, hold_ou
     dataset = held_out_dataset(full, hold_out) if hold_out else full
     lower, upper = normalisation_limits(full, config)
     mc = models.model_config(model, model_config, config)
-    if "hidden" in mc:      # the Config says the hidden size its checkpoint was trained with
-        from dataclasses import replace
-        config = replace(config, hidden=mc["hidden"])
+    config = models.config_for(config, mc)
     by_stage, stages, seconds = compose.full_run(model, dataset, config, mc, lower, upper, None, out,
                                                  extra={"held_out": sorted(hold_out)} if hold_out else None)
     scorer = compose.Scorer(dataset, config, lower, upper)

@@ -72,6 +72,13 @@ def model_config(name, overrides=None, config=None):
     return mc
 
 
+def config_for(config, model_config):
+    """The Config a run of this model trains under: its hidden size is the model's, where it has
+    one, so the checkpoint's Config says what the network was trained with."""
+    from dataclasses import replace
+    return replace(config, hidden=model_config["hidden"]) if "hidden" in model_config else config
+
+
 def train_stage4(name, params, dataset, groups, group_of, config, model_config, lower, upper, max_epochs=None):
     """Stage IV: networks that have learned stages I-III learn words added later, network k on
     groups[group_of[k]] (the new words' sequences, with or without the old ones rehearsed); dataset
